@@ -1,0 +1,185 @@
+"""Continuous Hallway (SPEC 2.1): two agents race down a 15 m hall; they are paid in full only
+if they cross the finish line together.
+
+Agents: ``sharon`` and ``diana``, each a 1 kg slider (a = F/m - b v, b = 0.1) driven by a force
+in [-3, 3] N, held over ``control_period``.
+
+Rewards, per control step and agent (``info`` terms; they sum exactly to the reward):
+- ``progress``: w * (decrease of own distance to the finish line);
+- ``proximity``: (1 - w) * 0.01 * exp(-(d_partner / 0.1)^2), d_partner measured after the step;
+- ``finish_together``: +15 to both when the first agent crosses with the partner within 0.3 m;
+- ``finish_alone``: +3 to each agent that crosses when the pair is not together.
+
+Episode end: the step in which the first agent crosses x = 15 (terminated), or
+``max_episode_seconds`` (truncated). The crossing instant is found by linear interpolation
+inside the control step, so "together" does not depend on the control period.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from altruism_mj.config import setting
+from altruism_mj.physics import BatchedSim
+from altruism_mj.robots import SLIDER_INTERFACE
+from altruism_mj.scene import build_scene
+
+AGENTS = ("sharon", "diana")
+REWARD_TERMS = ("progress", "proximity", "finish_together", "finish_alone")
+
+
+@dataclass(frozen=True)
+class HallwayConfig:
+    """Physics and rules of the hallway. Defaults are the quick scale; paper.toml sets 1 ms."""
+
+    timestep: float = setting(0.01, "physics timestep in seconds (the reference uses 0.001)", lo=0.0, lo_open=True)
+    control_period: float = setting(0.1, "seconds a force is held between learning steps", lo=0.0, lo_open=True)
+    max_episode_seconds: float = setting(80.0, "episode time limit in seconds (SPEC: 80)", lo=0.0, lo_open=True)
+    hall_length: float = setting(15.0, "distance from the start line to the finish line, m", lo=1.0)
+    together_distance: float = setting(0.3, "max gap between agents when the first crosses, m", lo=0.0)
+    reward_together: float = setting(15.0, "terminal reward to both for finishing together")
+    reward_alone: float = setting(3.0, "terminal reward for finishing alone")
+    proximity_gain: float = setting(0.01, "scale of the partner-proximity shaping term")
+    proximity_width: float = setting(0.1, "length scale of the proximity term, m", lo=0.0, lo_open=True)
+    start_range: tuple[float, float] = setting((0.0, 12.0), "training starts: uniform x range, m", lo=0.0)
+    robot: str = setting("slider", "robot model name in models/robots, or a path to an MJCF file")
+
+    def validate(self) -> None:
+        steps = self.control_period / self.timestep
+        if abs(steps - round(steps)) > 1e-6 or round(steps) < 1:
+            raise ValueError(
+                f"control_period ({self.control_period}) must be a positive multiple of timestep ({self.timestep})"
+            )
+        if not self.start_range[0] < self.start_range[1] < self.hall_length:
+            raise ValueError(f"start_range {self.start_range} must be increasing and below hall_length")
+
+    @property
+    def substeps(self) -> int:
+        return round(self.control_period / self.timestep)
+
+    @property
+    def max_steps(self) -> int:
+        return round(self.max_episode_seconds / self.control_period)
+
+
+def build_model(config: HallwayConfig):
+    return build_scene("hallway", config.robot, AGENTS, SLIDER_INTERFACE, timestep=config.timestep)
+
+
+@dataclass
+class HallwayStep:
+    """What one batched control step returns; arrays are (n_envs, 2) unless noted."""
+
+    reward: np.ndarray
+    terms: dict[str, np.ndarray]
+    terminated: np.ndarray  # (n_envs,) someone crossed the line
+    truncated: np.ndarray  # (n_envs,) time limit reached without a crossing
+    together: np.ndarray  # (n_envs,) crossed together (the test's pass condition)
+
+
+class HallwayBatch:
+    """n independent hallway games stepped in lockstep; each resets on its own.
+
+    ``w`` is per environment, so a batch can hold many GA members at once.
+    """
+
+    agents = AGENTS
+    n_agents = 2
+    obs_size = 4
+
+    def __init__(self, n_envs: int, config: HallwayConfig, nthread: int = 0):
+        self.config = config
+        self.n_envs = n_envs
+        self.sim = BatchedSim(build_model(config), n_envs, config.substeps, nthread=nthread)
+        joints = [f"{a}/slide_x" for a in AGENTS]
+        self._x_adr = self.sim.joint_qpos_address(joints)
+        self._v_adr = self.sim.joint_dof_address(joints)
+        self._u_ids = self.sim.actuator_ids([f"{a}/force_x" for a in AGENTS])
+        self.w = np.full(n_envs, 0.5)
+        self.steps = np.zeros(n_envs, dtype=np.int64)
+        self._zeros = np.zeros((n_envs, 2))
+
+    # named accessors -------------------------------------------------------------------------
+    def positions(self) -> np.ndarray:
+        """(n_envs, 2) x of sharon and diana, m."""
+        return self.sim.qpos[:, self._x_adr]
+
+    def velocities(self) -> np.ndarray:
+        """(n_envs, 2) velocity along the hall, m/s."""
+        return self.sim.qvel[:, self._v_adr]
+
+    def observations(self) -> np.ndarray:
+        """(n_envs, 2, 4): own x, own v, partner x - own x, partner v (SPEC 2.1)."""
+        x, v = self.positions(), self.velocities()
+        xp, vp = x[:, ::-1], v[:, ::-1]
+        return np.stack([x, v, xp - x, vp], axis=-1)
+
+    def state(self) -> np.ndarray:
+        """(n_envs, 4): x_sharon, x_diana, v_sharon, v_diana."""
+        return np.concatenate([self.positions(), self.velocities()], axis=1)
+
+    # dynamics --------------------------------------------------------------------------------
+    def reset(self, ids: np.ndarray, starts: np.ndarray) -> None:
+        """Put environments ``ids`` at rest at x = ``starts`` (len(ids), 2)."""
+        ids = np.asarray(ids, dtype=np.int64)
+        if not len(ids):
+            return
+        self.sim.reset(ids)
+        qpos = self.sim.qpos
+        qpos[np.ix_(ids, self._x_adr)] = starts
+        self.sim.qvel[ids] = 0.0
+        self.sim.ctrl[ids] = 0.0
+        self.sim.forward(ids)
+        self.steps[ids] = 0
+
+    def sample_starts(self, rng: np.random.Generator, n: int) -> np.ndarray:
+        lo, hi = self.config.start_range
+        return rng.uniform(lo, hi, size=(n, 2))
+
+    def step(self, force: np.ndarray, ids: np.ndarray | None = None) -> HallwayStep:
+        """Apply ``force`` (n_envs, 2) for one control period to ``ids`` (default all).
+
+        Environments outside ``ids`` do not move and get zero reward.
+        """
+        cfg = self.config
+        x0 = self.positions().copy()
+        self.sim.ctrl[:, self._u_ids] = force
+        self.sim.step(ids)
+        x1 = self.positions()
+        moving = np.zeros(self.n_envs, dtype=bool)
+        moving[slice(None) if ids is None else ids] = True
+        self.steps[moving] += 1
+
+        length = cfg.hall_length
+        w = self.w[:, None]
+        progress = w * (np.minimum(x1, length) - np.minimum(x0, length))
+        gap_now = np.abs(x1[:, 0:1] - x1[:, 1:2])  # (n, 1), the same for both agents
+        closeness = cfg.proximity_gain * np.exp(-((gap_now / cfg.proximity_width) ** 2))
+        active = moving[:, None]
+        proximity = np.where(active, (1.0 - w) * np.broadcast_to(closeness, (self.n_envs, 2)), 0.0)
+        progress = np.where(active, progress, 0.0)
+
+        crossed = (x1 >= length) & (x0 < length) & moving[:, None]
+        terminated = crossed.any(axis=1)
+        together = np.zeros(self.n_envs, dtype=bool)
+        if terminated.any():
+            dx = np.where(x1 > x0, x1 - x0, 1.0)
+            frac = np.where(crossed, (length - x0) / dx, np.inf)
+            t_first = frac.min(axis=1, keepdims=True)
+            x_at_first = x0 + np.minimum(t_first, 1.0) * (x1 - x0)
+            gap_at_cross = np.abs(x_at_first[:, 0] - x_at_first[:, 1])
+            together = terminated & (gap_at_cross <= cfg.together_distance)
+        finish_together = np.where(together[:, None], cfg.reward_together, 0.0).repeat(2, axis=1)
+        finish_alone = np.where(crossed & ~together[:, None], cfg.reward_alone, 0.0)
+        truncated = ~terminated & (self.steps >= cfg.max_steps) & moving
+
+        terms = {
+            "progress": progress,
+            "proximity": proximity,
+            "finish_together": finish_together,
+            "finish_alone": finish_alone,
+        }
+        reward = progress + proximity + finish_together + finish_alone
+        return HallwayStep(reward, terms, terminated, truncated, together)

@@ -1,0 +1,67 @@
+"""A thin batched-physics layer over ``mujoco.batch.Batch``.
+
+It owns n independent simulations of one model in lockstep, exposes live ``(n, ...)`` views
+of qpos, qvel and ctrl, and resolves element names to addresses once, so game code never uses
+magic indices. Games build their rules on top of it.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import mujoco
+import mujoco.batch
+import numpy as np
+
+from altruism_mj.errors import ModelError
+
+
+class BatchedSim:
+    """n simulations of ``model``; controls are held over ``substeps`` physics steps."""
+
+    def __init__(self, model: mujoco.MjModel, n_envs: int, substeps: int, nthread: int = 0):
+        if n_envs < 1:
+            raise ValueError("n_envs must be at least 1")
+        self.model = model
+        self.n_envs = n_envs
+        self.substeps = substeps
+        self.batch = mujoco.batch.Batch(model, n_envs, nthread=nthread, persistent=True)
+        self.qpos = self.batch.bind("qpos")
+        self.qvel = self.batch.bind("qvel")
+        self.ctrl = self.batch.bind("ctrl")
+        self._all = np.arange(n_envs)
+
+    def joint_qpos_address(self, names: Sequence[str]) -> np.ndarray:
+        return np.array([self.model.jnt_qposadr[self._id(mujoco.mjtObj.mjOBJ_JOINT, n)] for n in names])
+
+    def joint_dof_address(self, names: Sequence[str]) -> np.ndarray:
+        return np.array([self.model.jnt_dofadr[self._id(mujoco.mjtObj.mjOBJ_JOINT, n)] for n in names])
+
+    def actuator_ids(self, names: Sequence[str]) -> np.ndarray:
+        return np.array([self._id(mujoco.mjtObj.mjOBJ_ACTUATOR, n) for n in names])
+
+    def _id(self, obj: mujoco.mjtObj, name: str) -> int:
+        index = mujoco.mj_name2id(self.model, obj, name)
+        if index < 0:
+            raise ModelError(f"model has no {obj.name.removeprefix('mjOBJ_').lower()} named '{name}'")
+        return index
+
+    def reset(self, ids: np.ndarray) -> None:
+        """Reset the given simulations to the model defaults; the caller then writes the state."""
+        if len(ids):
+            self.batch.reset(ids, stage=mujoco.mjtStage.mjSTAGE_NONE)
+
+    def forward(self, ids: np.ndarray) -> None:
+        if len(ids):
+            self.batch.forward(ids)
+
+    def step(self, ids: np.ndarray | None = None) -> None:
+        """Advance the given simulations (default all) by one control period."""
+        if ids is None:
+            self.batch.step(self._all, nstep=self.substeps)
+        elif len(ids):
+            self.batch.step(ids, nstep=self.substeps)
+
+    def get_data(self, env: int) -> mujoco.MjData:
+        """A full MjData of one simulation, for rendering or inspection (not for hot paths)."""
+        return self.batch.get_data(env)

@@ -1,0 +1,72 @@
+"""Fuzzy partitions with sparse firing (SPEC 1).
+
+Each input has K triangular membership functions whose centres are evenly spaced over
+[lo, hi], ends included; inputs outside the range are clipped, so the edge MFs are shoulders.
+With such a partition at most two adjacent MFs are non-zero per input, so at most 2^n rules
+fire. :meth:`FuzzyGrid.fire` computes exactly those, as (index, strength) arrays, without ever
+touching the K^n rule table. :func:`dense_firing` is the reference used only in tests.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+
+class FuzzyGrid:
+    """The rule grid over n inputs: rule index = sum_i mf_i * stride_i (C order)."""
+
+    def __init__(self, ranges: Sequence[tuple[float, float]], mfs: Sequence[int] | int):
+        n_inputs = len(ranges)
+        counts = np.full(n_inputs, mfs) if np.isscalar(mfs) else np.asarray(mfs)
+        if counts.shape != (n_inputs,) or (counts < 2).any():
+            raise ValueError("every input needs at least 2 membership functions")
+        self.lo = np.array([r[0] for r in ranges], dtype=np.float64)
+        self.hi = np.array([r[1] for r in ranges], dtype=np.float64)
+        if (self.hi <= self.lo).any():
+            raise ValueError(f"every input range must have hi > lo, got {list(ranges)}")
+        self.counts = counts.astype(np.int64)
+        self.n_inputs = n_inputs
+        self.n_rules = int(np.prod(self.counts))
+        self.strides = np.cumprod(np.r_[self.counts[1:], 1][::-1])[::-1].astype(np.int64)
+        self.n_fired = 2**n_inputs
+        # corner c of the hypercube takes the upper MF of input i when bit i of c is set
+        self._bits = ((np.arange(self.n_fired)[:, None] >> np.arange(n_inputs)) & 1).astype(bool)
+        self._scale = (self.counts - 1) / (self.hi - self.lo)
+        self._offsets = (self._bits * self.strides).sum(axis=1)  # (2^n,)
+
+    def fire(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Firing of the 2^n active rules for inputs ``x`` (..., n_inputs).
+
+        Returns ``index`` (..., 2^n) int64 and ``strength`` (..., 2^n) summing to 1.
+        """
+        t = (np.clip(x, self.lo, self.hi) - self.lo) * self._scale
+        lower = np.minimum(t.astype(np.int64), self.counts - 2)
+        upper_weight = t - lower  # membership of the upper MF, in [0, 1]
+        base = (lower * self.strides).sum(axis=-1, keepdims=True)
+        index = base + self._offsets
+        strength = np.where(self._bits, upper_weight[..., None, :], 1.0 - upper_weight[..., None, :]).prod(
+            axis=-1
+        )
+        return index, strength
+
+
+def memberships(grid: FuzzyGrid, x: np.ndarray) -> list[np.ndarray]:
+    """Dense memberships of every MF of every input: list of (..., K_i). Reference only."""
+    out = []
+    for i in range(grid.n_inputs):
+        centres = np.linspace(grid.lo[i], grid.hi[i], grid.counts[i])
+        width = centres[1] - centres[0]
+        xi = np.clip(x[..., i], grid.lo[i], grid.hi[i])
+        out.append(np.maximum(0.0, 1.0 - np.abs(xi[..., None] - centres) / width))
+    return out
+
+
+def dense_firing(grid: FuzzyGrid, x: np.ndarray) -> np.ndarray:
+    """phi_l for all K^n rules, (..., n_rules), by the SPEC formula. For tests only."""
+    mus = memberships(grid, x)
+    prod = mus[0]
+    for mu in mus[1:]:
+        prod = (prod[..., :, None] * mu[..., None, :]).reshape(*prod.shape[:-1], -1)
+    return prod / prod.sum(axis=-1, keepdims=True)

@@ -1,0 +1,245 @@
+"""Flat FACL on the Continuous Hallway: each agent has its own actor and critic (SPEC 2.1).
+
+A batch holds R independent runs (GA members or repeat seeds). Learners are laid out
+run-major, learner = 2 * run + agent. Each run draws its exploration noise and training starts
+from its own random stream, so a run's result depends only on its genes and its seed, never
+on which other runs share the batch.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from altruism_mj.config import setting
+from altruism_mj.games.hallway import AGENTS, HallwayBatch, HallwayConfig
+from altruism_mj.testsets import HALLWAY_VERSION, hallway_tests
+from training.config import GAConfig, TrainConfig
+from training.facl import FACL
+from training.fuzzy import FuzzyGrid
+
+GENES = ("gamma_sharon", "gamma_diana", "w", "sigma")
+NOISE_BLOCK = 512  # control steps of noise drawn per run at a time
+
+
+@dataclass(frozen=True)
+class HallwayLearner:
+    """Fuzzy inputs and learning rates of each agent's FACL."""
+
+    mfs: int = setting(7, "membership functions per input (SPEC: 7, so 7^4 = 2401 rules)", lo=2)
+    alpha: float = setting(0.1, "critic learning rate (SPEC: 0.1)", lo=0.0)
+    beta: float = setting(0.05, "actor learning rate (SPEC: 0.05)", lo=0.0)
+    position_range: tuple[float, float] = setting((0.0, 15.0), "own position input range, m")
+    velocity_range: tuple[float, float] = setting((-1.0, 8.0), "velocity input range (own and partner), m/s")
+    relative_range: tuple[float, float] = setting((-5.0, 5.0), "partner-minus-own position input range, m")
+    force_limit: float = setting(3.0, "actor output limit, N (SPEC: 3)", lo=0.0, lo_open=True)
+
+    def ranges(self) -> list[tuple[float, float]]:
+        return [self.position_range, self.velocity_range, self.relative_range, self.velocity_range]
+
+
+@dataclass(frozen=True)
+class HallwayHyper:
+    """The tuned hyperparameters (GA genes)."""
+
+    gamma_sharon: float = setting(0.95, "sharon's discount factor", lo=0.0, hi=1.0)
+    gamma_diana: float = setting(0.95, "diana's discount factor", lo=0.0, hi=1.0)
+    w: float = setting(0.5, "self-interest weight in the rewards", lo=0.0, hi=1.0)
+    sigma: float = setting(0.5, "exploration noise std, N", lo=0.0)
+
+
+@dataclass(frozen=True)
+class HallwayExperiment:
+    """Everything one hallway experiment needs; read from configs/hallway/*.toml."""
+
+    game: HallwayConfig = field(default_factory=HallwayConfig)
+    learner: HallwayLearner = field(default_factory=HallwayLearner)
+    hyper: HallwayHyper = field(default_factory=HallwayHyper)
+    train: TrainConfig = field(default_factory=TrainConfig)
+    ga: GAConfig = field(default_factory=lambda: GAConfig(genes={g: (0.0, 1.0) for g in GENES}))
+    test_version: int = setting(HALLWAY_VERSION, "version of the fixed test set", lo=1)
+
+
+@dataclass
+class TrainedHallway:
+    """The outcome of one batched training: weights per run and agent, plus learning curves."""
+
+    actor: np.ndarray  # (runs, 2, n_rules)
+    critic: np.ndarray  # (runs, 2, n_rules)
+    genes: list[dict[str, float]]
+    together: np.ndarray  # (runs, episodes) bool: did training episode k finish together
+    episode_steps: np.ndarray  # (runs, episodes) control steps per episode
+    env_steps: int  # physics steps summed over the batch
+    wall_seconds: float
+
+
+def make_grid(learner: HallwayLearner) -> FuzzyGrid:
+    return FuzzyGrid(learner.ranges(), learner.mfs)
+
+
+def _genes_arrays(genes: Sequence[dict[str, float]]) -> dict[str, np.ndarray]:
+    return {g: np.array([float(m[g]) for m in genes]) for g in GENES}
+
+
+def train(
+    exp: HallwayExperiment,
+    genes: Sequence[dict[str, float]],
+    seeds: Sequence[np.random.SeedSequence],
+    progress: Callable[[int], None] | None = None,
+) -> TrainedHallway:
+    """Train ``len(genes)`` runs in one batch, each for ``exp.train.episodes`` episodes.
+
+    ``progress`` is called with the number of episodes finished since its last call.
+    """
+    start_time = time.perf_counter()
+    runs = len(genes)
+    episodes = exp.train.episodes
+    g = _genes_arrays(genes)
+    env = HallwayBatch(runs, exp.game, nthread=exp.train.threads)
+    env.w = g["w"].copy()
+    grid = make_grid(exp.learner)
+    limit = exp.learner.force_limit
+    facl = FACL(
+        grid,
+        2 * runs,
+        gamma=np.stack([g["gamma_sharon"], g["gamma_diana"]], axis=1).ravel(),
+        sigma=np.repeat(g["sigma"], 2),
+        alpha=exp.learner.alpha,
+        beta=exp.learner.beta,
+        output_limits=(-limit, limit),
+    )
+    streams = [np.random.default_rng(s) for s in seeds]
+    starts = np.stack([env.sample_starts(rng, episodes) for rng in streams])  # (runs, episodes, 2)
+    noise = np.empty((runs, NOISE_BLOCK, 2))
+    noise_pos = NOISE_BLOCK
+
+    episode = np.zeros(runs, dtype=np.int64)
+    together = np.zeros((runs, episodes), dtype=bool)
+    episode_steps = np.zeros((runs, episodes), dtype=np.int64)
+    active = np.ones(runs, dtype=bool)
+    all_runs = np.arange(runs)
+    env.reset(all_runs, starts[:, 0])
+    flat, strength = _fire(grid, facl, env)
+    env_steps = 0
+
+    while active.any():
+        if noise_pos == NOISE_BLOCK:
+            for r, rng in enumerate(streams):  # once per NOISE_BLOCK steps, not per step
+                noise[r] = rng.standard_normal((NOISE_BLOCK, 2))
+            noise_pos = 0
+        u = facl.actor_output(flat, strength)
+        u_taken = facl.explore(u, noise[:, noise_pos].ravel())
+        noise_pos += 1
+        ids = all_runs[active]
+        step = env.step(u_taken.reshape(runs, 2), ids)
+        env_steps += len(ids) * env.sim.substeps
+        flat_next, strength_next = _fire(grid, facl, env)
+        terminal = np.repeat(step.terminated, 2)
+        value_next = np.where(terminal, 0.0, facl.value(flat_next, strength_next))
+        facl.update(flat, strength, step.reward.ravel(), value_next, u_taken - u, np.repeat(active, 2))
+
+        done = step.terminated | step.truncated
+        if done.any():
+            finished = np.flatnonzero(done)
+            together[finished, episode[finished]] = step.together[finished]
+            episode_steps[finished, episode[finished]] = env.steps[finished]
+            episode[finished] += 1
+            if progress is not None:
+                progress(len(finished))
+            active &= episode < episodes
+            restart = finished[episode[finished] < episodes]
+            if len(restart):
+                env.reset(restart, starts[restart, episode[restart]])
+                flat_next, strength_next = _fire(grid, facl, env)
+        flat, strength = flat_next, strength_next
+
+    return TrainedHallway(
+        actor=facl.actor.reshape(runs, 2, -1).copy(),
+        critic=facl.critic.reshape(runs, 2, -1).copy(),
+        genes=[dict(m) for m in genes],
+        together=together,
+        episode_steps=episode_steps,
+        env_steps=env_steps,
+        wall_seconds=time.perf_counter() - start_time,
+    )
+
+
+def _fire(grid: FuzzyGrid, facl: FACL, env: HallwayBatch) -> tuple[np.ndarray, np.ndarray]:
+    index, strength = grid.fire(env.observations().reshape(-1, 4))
+    return facl.flat_index(index), strength
+
+
+@dataclass
+class HallwayRollout:
+    """Greedy test games of every run: outcomes and, per control step, the trajectories."""
+
+    passed: np.ndarray  # (runs, n_tests) bool
+    time: np.ndarray  # (T,) s
+    position: np.ndarray  # (runs, n_tests, T, 2), NaN after the episode ended
+    velocity: np.ndarray  # (runs, n_tests, T, 2)
+    force: np.ndarray  # (runs, n_tests, T, 2)
+    steps: np.ndarray  # (runs, n_tests) control steps taken
+
+
+def evaluate(
+    exp: HallwayExperiment, actor: np.ndarray, record: bool = False, tests: np.ndarray | None = None
+) -> HallwayRollout:
+    """Run every test game greedily (no noise) for every run in ``actor`` (runs, 2, n_rules)."""
+    starts = hallway_tests(exp.test_version) if tests is None else np.asarray(tests, dtype=np.float64)
+    runs, n_tests = actor.shape[0], len(starts)
+    n = runs * n_tests
+    env = HallwayBatch(n, exp.game, nthread=exp.train.threads)
+    env.reset(np.arange(n), np.tile(starts, (runs, 1)))
+    grid = make_grid(exp.learner)
+    limit = exp.learner.force_limit
+    weights = np.repeat(actor, n_tests, axis=0).reshape(2 * n, -1)  # learner = 2 * env + agent
+    offsets = (np.arange(2 * n) * grid.n_rules)[:, None]
+    flat_weights = weights.ravel()
+    passed = np.zeros(n, dtype=bool)
+    active = np.ones(n, dtype=bool)
+    steps = np.zeros(n, dtype=np.int64)
+    max_steps = exp.game.max_steps
+    trace_x, trace_v, trace_f = [], [], []
+    for _ in range(max_steps):
+        index, strength = grid.fire(env.observations().reshape(-1, 4))
+        force = np.clip((flat_weights[index + offsets] * strength).sum(axis=1), -limit, limit).reshape(n, 2)
+        if record:
+            trace_x.append(np.where(active[:, None], env.positions(), np.nan))
+            trace_v.append(np.where(active[:, None], env.velocities(), np.nan))
+            trace_f.append(np.where(active[:, None], force, np.nan))
+        ids = np.flatnonzero(active)
+        step = env.step(force, ids)
+        steps[ids] += 1
+        passed |= step.together
+        active &= ~(step.terminated | step.truncated)
+        if not active.any():
+            break
+    if record:
+        trace_x.append(np.where(active[:, None], env.positions(), np.nan))
+        trace_v.append(np.where(active[:, None], env.velocities(), np.nan))
+        trace_f.append(np.full((n, 2), np.nan))
+        shape = (runs, n_tests, len(trace_x), 2)
+        position = np.stack(trace_x, axis=1).reshape(shape)
+        velocity = np.stack(trace_v, axis=1).reshape(shape)
+        force_trace = np.stack(trace_f, axis=1).reshape(shape)
+    else:
+        position = velocity = force_trace = np.empty((runs, n_tests, 0, 2))
+    return HallwayRollout(
+        passed=passed.reshape(runs, n_tests),
+        time=np.arange(position.shape[2]) * exp.game.control_period,
+        position=position,
+        velocity=velocity,
+        force=force_trace,
+        steps=steps.reshape(runs, n_tests),
+    )
+
+
+def fitness(rollout: HallwayRollout) -> np.ndarray:
+    """Fraction of test games passed, per run."""
+    return rollout.passed.mean(axis=1)
+
+
+__all__ = ["AGENTS", "GENES", "HallwayExperiment", "TrainedHallway", "evaluate", "fitness", "train"]
