@@ -4,6 +4,7 @@ This package is the benchmark: scenes, batched game state and rules, test games 
 It never imports ``training``; any learner can drive it.
 """
 
+import altruism_mj.gl  # noqa: F401  (must run before mujoco is imported)
 from altruism_mj.errors import AltruismError, ConfigError, ModelError
 
 __version__ = "0.1.0"

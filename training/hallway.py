@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from altruism_mj.config import setting
-from altruism_mj.games.hallway import AGENTS, HallwayBatch, HallwayConfig
+from altruism_mj.games.hallway import AGENTS, HallwayBatch, HallwayConfig, play
 from altruism_mj.testsets import HALLWAY_VERSION, hallway_tests
 from training.config import GAConfig, TrainConfig
 from training.facl import FACL
@@ -174,7 +174,7 @@ def _fire(grid: FuzzyGrid, facl: FACL, env: HallwayBatch) -> tuple[np.ndarray, n
 
 @dataclass
 class HallwayRollout:
-    """Greedy test games of every run: outcomes and, per control step, the trajectories."""
+    """Greedy test games of every run: outcomes and, when recorded, per-step trajectories."""
 
     passed: np.ndarray  # (runs, n_tests) bool
     time: np.ndarray  # (T,) s
@@ -184,56 +184,37 @@ class HallwayRollout:
     steps: np.ndarray  # (runs, n_tests) control steps taken
 
 
+def greedy_policy(exp: HallwayExperiment, actor: np.ndarray):
+    """The noise-free policy of ``actor`` (n_envs, 2, n_rules), one row of weights per env."""
+    grid = make_grid(exp.learner)
+    limit = exp.learner.force_limit
+    flat_weights = np.ascontiguousarray(actor).reshape(-1)
+    offsets = (np.arange(actor.shape[0] * 2) * grid.n_rules)[:, None]
+
+    def policy(obs: np.ndarray) -> np.ndarray:
+        index, strength = grid.fire(obs.reshape(-1, 4))
+        u = (flat_weights[index + offsets] * strength).sum(axis=1)
+        return np.clip(u, -limit, limit).reshape(-1, 2)
+
+    return policy
+
+
 def evaluate(
     exp: HallwayExperiment, actor: np.ndarray, record: bool = False, tests: np.ndarray | None = None
 ) -> HallwayRollout:
-    """Run every test game greedily (no noise) for every run in ``actor`` (runs, 2, n_rules)."""
+    """Play every test game greedily (no noise) for every run in ``actor`` (runs, 2, n_rules)."""
     starts = hallway_tests(exp.test_version) if tests is None else np.asarray(tests, dtype=np.float64)
     runs, n_tests = actor.shape[0], len(starts)
-    n = runs * n_tests
-    env = HallwayBatch(n, exp.game, nthread=exp.train.threads)
-    env.reset(np.arange(n), np.tile(starts, (runs, 1)))
-    grid = make_grid(exp.learner)
-    limit = exp.learner.force_limit
-    weights = np.repeat(actor, n_tests, axis=0).reshape(2 * n, -1)  # learner = 2 * env + agent
-    offsets = (np.arange(2 * n) * grid.n_rules)[:, None]
-    flat_weights = weights.ravel()
-    passed = np.zeros(n, dtype=bool)
-    active = np.ones(n, dtype=bool)
-    steps = np.zeros(n, dtype=np.int64)
-    max_steps = exp.game.max_steps
-    trace_x, trace_v, trace_f = [], [], []
-    for _ in range(max_steps):
-        index, strength = grid.fire(env.observations().reshape(-1, 4))
-        force = np.clip((flat_weights[index + offsets] * strength).sum(axis=1), -limit, limit).reshape(n, 2)
-        if record:
-            trace_x.append(np.where(active[:, None], env.positions(), np.nan))
-            trace_v.append(np.where(active[:, None], env.velocities(), np.nan))
-            trace_f.append(np.where(active[:, None], force, np.nan))
-        ids = np.flatnonzero(active)
-        step = env.step(force, ids)
-        steps[ids] += 1
-        passed |= step.together
-        active &= ~(step.terminated | step.truncated)
-        if not active.any():
-            break
-    if record:
-        trace_x.append(np.where(active[:, None], env.positions(), np.nan))
-        trace_v.append(np.where(active[:, None], env.velocities(), np.nan))
-        trace_f.append(np.full((n, 2), np.nan))
-        shape = (runs, n_tests, len(trace_x), 2)
-        position = np.stack(trace_x, axis=1).reshape(shape)
-        velocity = np.stack(trace_v, axis=1).reshape(shape)
-        force_trace = np.stack(trace_f, axis=1).reshape(shape)
-    else:
-        position = velocity = force_trace = np.empty((runs, n_tests, 0, 2))
+    policy = greedy_policy(exp, np.repeat(actor, n_tests, axis=0))
+    played = play(exp.game, np.tile(starts, (runs, 1)), policy, record=record, nthread=exp.train.threads)
+    shape = (runs, n_tests, played.position.shape[1], 2)
     return HallwayRollout(
-        passed=passed.reshape(runs, n_tests),
-        time=np.arange(position.shape[2]) * exp.game.control_period,
-        position=position,
-        velocity=velocity,
-        force=force_trace,
-        steps=steps.reshape(runs, n_tests),
+        passed=played.together.reshape(runs, n_tests),
+        time=played.time,
+        position=played.position.reshape(shape),
+        velocity=played.velocity.reshape(shape),
+        force=played.force.reshape(shape),
+        steps=played.steps.reshape(runs, n_tests),
     )
 
 

@@ -183,3 +183,62 @@ class HallwayBatch:
         }
         reward = progress + proximity + finish_together + finish_alone
         return HallwayStep(reward, terms, terminated, truncated, together)
+
+
+@dataclass
+class HallwayEpisodes:
+    """Outcome of playing a batch of games to the end; traces are (n, T, 2), NaN once ended."""
+
+    together: np.ndarray  # (n,) finished together
+    steps: np.ndarray  # (n,) control steps played
+    time: np.ndarray  # (T,) s, only when recorded
+    position: np.ndarray
+    velocity: np.ndarray
+    force: np.ndarray
+
+
+def play(
+    config: HallwayConfig, starts: np.ndarray, policy, record: bool = False, nthread: int = 0
+) -> HallwayEpisodes:
+    """Play one game per start pair with ``policy(obs (n, 2, 4)) -> force (n, 2)``, batched."""
+    starts = np.asarray(starts, dtype=np.float64)
+    n = len(starts)
+    env = HallwayBatch(n, config, nthread=nthread)
+    env.reset(np.arange(n), starts)
+    together = np.zeros(n, dtype=bool)
+    active = np.ones(n, dtype=bool)
+    steps = np.zeros(n, dtype=np.int64)
+    xs, vs, fs = [], [], []
+    for _ in range(config.max_steps):
+        force = policy(env.observations())
+        if record:
+            xs.append(np.where(active[:, None], env.positions(), np.nan))
+            vs.append(np.where(active[:, None], env.velocities(), np.nan))
+            fs.append(np.where(active[:, None], force, np.nan))
+        ids = np.flatnonzero(active)
+        step = env.step(force, ids)
+        steps[ids] += 1
+        together |= step.together
+        active &= ~(step.terminated | step.truncated)
+        if not active.any():
+            break
+    if record:
+        xs.append(np.where(active[:, None], env.positions(), np.nan))
+        vs.append(np.where(active[:, None], env.velocities(), np.nan))
+        fs.append(np.full((n, 2), np.nan))
+        position, velocity, force_trace = (np.stack(a, axis=1) for a in (xs, vs, fs))
+    else:
+        position = velocity = force_trace = np.empty((n, 0, 2))
+    clock = np.arange(position.shape[1]) * config.control_period
+    return HallwayEpisodes(together, steps, clock, position, velocity, force_trace)
+
+
+def wait_for_partner(obs: np.ndarray, gain: float = 3.0, damping: float = 3.0, force: float = 3.0) -> np.ndarray:
+    """Scripted altruist: full force, less a PD term that holds the leader back for its partner."""
+    relative, own_v, partner_v = obs[..., 2], obs[..., 1], obs[..., 3]
+    return np.clip(force + gain * relative + damping * (partner_v - own_v), -force, force)
+
+
+def full_speed(obs: np.ndarray, force: float = 3.0) -> np.ndarray:
+    """Scripted selfish racer: always full force."""
+    return np.full(obs.shape[:2], force)

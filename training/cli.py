@@ -1,0 +1,109 @@
+"""The ``altruism-mj`` command line: train, evaluate, render, report, tune.
+
+Bad input (unknown keys, out-of-range values, missing files, malformed MJCF) ends with one line
+naming the problem and exit status 2; ``--debug`` shows the traceback instead.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+from collections.abc import Sequence
+
+from altruism_mj.errors import AltruismError
+
+
+def _common(parser: argparse.ArgumentParser, out: bool = True, seed: bool = True) -> None:
+    parser.add_argument("--config", help="TOML config file (default: built-in quick defaults)")
+    parser.add_argument(
+        "--set", dest="overrides", action="append", default=[], metavar="K=V",
+        help="override a config value, e.g. --set train.episodes=500 (repeatable)",
+    )
+    if seed:
+        parser.add_argument("--seed", type=int, default=0, help="root seed of the run (default 0)")
+    if out:
+        parser.add_argument("--out", help="run folder to write (default: runs/<command>-<game>-<time>)")
+
+
+def _executor_args(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--executor", choices=("serial", "process", "ray"), default="process",
+                        help="where batches run (default: process, on all local cores)")
+    parser.add_argument("--workers", type=int, default=None, help="parallel workers (default: all cores)")
+    parser.add_argument("--address", default=None, help="Ray cluster address to join (with --executor ray)")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="altruism-mj", description=__doc__.splitlines()[0])
+    parser.add_argument("--debug", action="store_true", help="show tracebacks for errors")
+    sub = parser.add_subparsers(dest="command", required=True)
+
+    p = sub.add_parser("train", help="train a batch of runs and test them on the fixed test games")
+    p.add_argument("game")
+    _common(p)
+
+    p = sub.add_parser("evaluate", help="recompute a run folder's fitness from its saved weights")
+    p.add_argument("run_dir")
+
+    p = sub.add_parser("render", help="render a test game of a run to MP4 (offscreen)")
+    p.add_argument("run_dir")
+    p.add_argument("--test", type=int, default=0, help="test game index (default 0)")
+    p.add_argument("--run", type=int, default=None, help="which run of the batch (default: the best)")
+    p.add_argument("--out", help="output .mp4 (default: RUN_DIR/test_<K>.mp4)")
+    p.add_argument("--camera", default="angled", help="camera name (default: angled)")
+    p.add_argument("--fps", type=int, default=30)
+    p.add_argument("--width", type=int, default=640)
+    p.add_argument("--height", type=int, default=480)
+
+    p = sub.add_parser("report", help="write the paper-style plots of a run folder")
+    p.add_argument("run_dir")
+    p.add_argument("--test", type=int, default=0, help="test game to plot (default 0)")
+
+    p = sub.add_parser("tune", help="choose hyperparameters with the genetic algorithm")
+    p.add_argument("game")
+    _common(p)
+    _executor_args(p)
+    p.add_argument("--resume", help="continue the run in this folder")
+    p.add_argument("--no-video", action="store_true", help="skip the test video at the end")
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        if args.command == "train":
+            from training.commands import train_command
+
+            return train_command(args)
+        if args.command == "evaluate":
+            from training.commands import evaluate_command
+
+            return evaluate_command(args)
+        if args.command == "render":
+            from training.commands import render_command
+
+            return render_command(args)
+        if args.command == "report":
+            from training.commands import report_command
+
+            return report_command(args)
+        if args.command == "tune":
+            from training.tune import tune_command
+
+            return tune_command(args)
+    except AltruismError as exc:
+        if args.debug:
+            raise
+        print(f"altruism-mj {args.command}: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print(f"altruism-mj {args.command}: interrupted; the run folder holds what was finished", file=sys.stderr)
+        return 130
+    parser.error(f"unknown command {args.command}")
+    return 2
+
+
+if __name__ == "__main__":
+    os.environ.setdefault("PYTHONHASHSEED", "0")
+    sys.exit(main())

@@ -1,0 +1,99 @@
+"""The registry of games the learners know, with one interface for train, test and tune.
+
+The GA, the repeatability study and the CLI only talk to :class:`GameLearning`, so adding a
+game means adding one entry here (or calling :func:`register` from another package).
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from altruism_mj.errors import ConfigError
+
+
+@dataclass(frozen=True)
+class GameLearning:
+    """How one game is trained and tested."""
+
+    name: str
+    experiment: type  # frozen dataclass with game/learner/hyper/train/ga sections
+    agents: tuple[str, ...]
+    genes: tuple[str, ...]
+    train: Callable[..., Any]  # (exp, genes, seeds, progress) -> trained batch with .actor
+    evaluate: Callable[..., Any]  # (exp, actor, record=False) -> rollout with .passed
+    report: Callable[..., list[str]] | None = None  # (exp, rollout, test, out_dir) -> files
+
+
+_REGISTRY: dict[str, GameLearning] = {}
+
+
+def register(game: GameLearning) -> None:
+    _REGISTRY[game.name] = game
+
+
+def get_game(name: str) -> GameLearning:
+    _ensure_builtin()
+    try:
+        return _REGISTRY[name]
+    except KeyError:
+        raise ConfigError(f"unknown game '{name}' (available: {', '.join(sorted(_REGISTRY))})") from None
+
+
+def game_names() -> list[str]:
+    _ensure_builtin()
+    return sorted(_REGISTRY)
+
+
+def _ensure_builtin() -> None:
+    if "hallway" not in _REGISTRY:
+        from training import hallway, hallway_report
+
+        register(
+            GameLearning(
+                name="hallway",
+                experiment=hallway.HallwayExperiment,
+                agents=hallway.AGENTS,
+                genes=hallway.GENES,
+                train=hallway.train,
+                evaluate=hallway.evaluate,
+                report=hallway_report.plot_test_game,
+            )
+        )
+
+
+@dataclass
+class RunResult:
+    """One trained-and-tested run: what the GA and the repeat study record."""
+
+    genes: dict[str, float]
+    fitness: float
+    passed: list[bool]
+    train_seconds: float
+    env_steps: int
+
+
+def train_and_test(
+    game_name: str, exp: Any, genes: Sequence[dict[str, float]], seeds: Sequence[np.random.SeedSequence]
+) -> list[RunResult]:
+    """Train the runs as one batch, then run the test games; the unit of work of executors."""
+    game = get_game(game_name)
+    start = time.perf_counter()
+    trained = game.train(exp, genes, seeds)
+    rollout = game.evaluate(exp, trained.actor)
+    seconds = time.perf_counter() - start
+    per_run_steps = trained.env_steps // max(len(genes), 1)
+    return [
+        RunResult(
+            genes=dict(g),
+            fitness=float(rollout.passed[i].mean()),
+            passed=[bool(p) for p in rollout.passed[i]],
+            train_seconds=seconds,
+            env_steps=per_run_steps,
+        )
+        for i, g in enumerate(genes)
+    ]
