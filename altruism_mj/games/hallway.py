@@ -100,6 +100,8 @@ class HallwayBatch:
         self.w = np.full(n_envs, 0.5)
         self.steps = np.zeros(n_envs, dtype=np.int64)
         self._zeros = np.zeros((n_envs, 2))
+        self._zeros.flags.writeable = False
+        self._ones = np.ones((1, 2))
 
     # named accessors -------------------------------------------------------------------------
     def positions(self) -> np.ndarray:
@@ -113,8 +115,12 @@ class HallwayBatch:
     def observations(self) -> np.ndarray:
         """(n_envs, 2, 4): own x, own v, partner x - own x, partner v (SPEC 2.1)."""
         x, v = self.positions(), self.velocities()
-        xp, vp = x[:, ::-1], v[:, ::-1]
-        return np.stack([x, v, xp - x, vp], axis=-1)
+        obs = np.empty((self.n_envs, 2, 4))
+        obs[..., 0] = x
+        obs[..., 1] = v
+        obs[..., 2] = x[:, ::-1] - x
+        obs[..., 3] = v[:, ::-1]
+        return obs
 
     def state(self) -> np.ndarray:
         """(n_envs, 4): x_sharon, x_diana, v_sharon, v_diana."""
@@ -144,35 +150,38 @@ class HallwayBatch:
         Environments outside ``ids`` do not move and get zero reward.
         """
         cfg = self.config
-        x0 = self.positions().copy()
+        x0 = self.positions()  # fancy indexing copies
         self.sim.ctrl[:, self._u_ids] = force
         self.sim.step(ids)
         x1 = self.positions()
-        moving = np.zeros(self.n_envs, dtype=bool)
-        moving[slice(None) if ids is None else ids] = True
-        self.steps[moving] += 1
+        if ids is None:
+            moving = np.ones(self.n_envs, dtype=bool)
+        else:
+            moving = np.zeros(self.n_envs, dtype=bool)
+            moving[ids] = True
+        self.steps += moving
 
         length = cfg.hall_length
         w = self.w[:, None]
-        progress = w * (np.minimum(x1, length) - np.minimum(x0, length))
-        gap_now = np.abs(x1[:, 0:1] - x1[:, 1:2])  # (n, 1), the same for both agents
-        closeness = cfg.proximity_gain * np.exp(-((gap_now / cfg.proximity_width) ** 2))
-        active = moving[:, None]
-        proximity = np.where(active, (1.0 - w) * np.broadcast_to(closeness, (self.n_envs, 2)), 0.0)
-        progress = np.where(active, progress, 0.0)
+        progress = w * (np.minimum(x1, length) - np.minimum(x0, length))  # 0 where nothing moved
+        gap_now = x1[:, 0:1] - x1[:, 1:2]  # (n, 1), the same for both agents
+        closeness = cfg.proximity_gain * np.exp(-np.square(gap_now / cfg.proximity_width))
+        proximity = (1.0 - w) * (closeness * moving[:, None]) * self._ones
 
-        crossed = (x1 >= length) & (x0 < length) & moving[:, None]
+        crossed = (x1 >= length) & (x0 < length)
         terminated = crossed.any(axis=1)
         together = np.zeros(self.n_envs, dtype=bool)
         if terminated.any():
             dx = np.where(x1 > x0, x1 - x0, 1.0)
             frac = np.where(crossed, (length - x0) / dx, np.inf)
-            t_first = frac.min(axis=1, keepdims=True)
-            x_at_first = x0 + np.minimum(t_first, 1.0) * (x1 - x0)
+            t_first = np.minimum(frac.min(axis=1, keepdims=True), 1.0)
+            x_at_first = x0 + t_first * (x1 - x0)
             gap_at_cross = np.abs(x_at_first[:, 0] - x_at_first[:, 1])
             together = terminated & (gap_at_cross <= cfg.together_distance)
-        finish_together = np.where(together[:, None], cfg.reward_together, 0.0).repeat(2, axis=1)
-        finish_alone = np.where(crossed & ~together[:, None], cfg.reward_alone, 0.0)
+            finish_together = (together * cfg.reward_together)[:, None] * self._ones
+            finish_alone = (crossed & ~together[:, None]) * cfg.reward_alone
+        else:
+            finish_together = finish_alone = self._zeros
         truncated = ~terminated & (self.steps >= cfg.max_steps) & moving
 
         terms = {

@@ -19,8 +19,8 @@
     <geom name="floor" type="plane" pos="7.5 0 0" size="9 1.5 0.1" material="floor_material" contype="0" conaffinity="0"/>
     <geom name="wall_left" type="box" pos="7.5 1.5 0.25" size="9 0.05 0.25" material="wall_material" contype="0" conaffinity="0"/>
     <geom name="wall_right" type="box" pos="7.5 -1.5 0.25" size="9 0.05 0.25" material="wall_material" contype="0" conaffinity="0"/>
-    <geom name="start_line" type="box" pos="0 0 0.002" size="0.04 1.45 0.002" material="start_material" contype="0" conaffinity="0"/>
-    <geom name="finish_line" type="box" pos="15 0 0.003" size="0.06 1.45 0.003" material="finish_material" contype="0" conaffinity="0"/>
+    <geom name="start_line" type="box" pos="0 0 0.004" size="0.04 1.45 0.004" material="start_material" contype="0" conaffinity="0"/>
+    <geom name="finish_line" type="box" pos="15 0 0.006" size="0.06 1.45 0.006" material="finish_material" contype="0" conaffinity="0"/>
     <geom name="finish_post_left" type="cylinder" pos="15 1.4 0.6" size="0.05 0.6" material="finish_material" contype="0" conaffinity="0"/>
     <geom name="finish_post_right" type="cylinder" pos="15 -1.4 0.6" size="0.05 0.6" material="finish_material" contype="0" conaffinity="0"/>
     <site name="spawn_sharon" pos="0 0.5 0" size="0.05"/>
