@@ -94,9 +94,12 @@ def _convert(value: Any, tp: Any, key: str, source: str) -> Any:
             return tuple(_convert(v, args[0], f"{key}[{i}]", source) for i, v in enumerate(value))
         if len(value) != len(args):
             raise ConfigError(f"{source}: '{key}' must have {len(args)} items, got {len(value)}")
-        return tuple(_convert(v, a, f"{key}[{i}]", source) for i, (v, a) in enumerate(zip(value, args, strict=True)))
+        return tuple(
+            _convert(v, a, f"{key}[{i}]", source)
+            for i, (v, a) in enumerate(zip(value, args, strict=True))
+        )
     if origin is dict:
-        key_type, value_type = typing.get_args(tp)
+        _, value_type = typing.get_args(tp)
         if not isinstance(value, Mapping):
             raise ConfigError(f"{source}: '{key}' must be a table, got {value!r}")
         return {str(k): _convert(v, value_type, f"{key}.{k}", source) for k, v in value.items()}

@@ -12,7 +12,11 @@ import os
 
 
 def choose_backend() -> str | None:
-    if os.environ.get("MUJOCO_GL") or os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"):
+    if (
+        os.environ.get("MUJOCO_GL")
+        or os.environ.get("DISPLAY")
+        or os.environ.get("WAYLAND_DISPLAY")
+    ):
         return os.environ.get("MUJOCO_GL")
     backend = "osmesa" if ctypes.util.find_library("OSMesa") else "egl"
     os.environ["MUJOCO_GL"] = backend

@@ -23,7 +23,7 @@ def models_root() -> Path:
 
 
 def model_path(kind: str, name: str) -> Path:
-    """Path of ``models/<kind>/<name>.xml``; a name that is itself an existing path is used as is."""
+    """Path of ``models/<kind>/<name>.xml``; an existing ``.xml`` path is used as it is."""
     candidate = Path(name)
     if candidate.suffix == ".xml" and candidate.exists():
         return candidate.resolve()

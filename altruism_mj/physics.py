@@ -32,10 +32,14 @@ class BatchedSim:
         self._all = np.arange(n_envs)
 
     def joint_qpos_address(self, names: Sequence[str]) -> np.ndarray:
-        return np.array([self.model.jnt_qposadr[self._id(mujoco.mjtObj.mjOBJ_JOINT, n)] for n in names])
+        return np.array(
+            [self.model.jnt_qposadr[self._id(mujoco.mjtObj.mjOBJ_JOINT, n)] for n in names]
+        )
 
     def joint_dof_address(self, names: Sequence[str]) -> np.ndarray:
-        return np.array([self.model.jnt_dofadr[self._id(mujoco.mjtObj.mjOBJ_JOINT, n)] for n in names])
+        return np.array(
+            [self.model.jnt_dofadr[self._id(mujoco.mjtObj.mjOBJ_JOINT, n)] for n in names]
+        )
 
     def actuator_ids(self, names: Sequence[str]) -> np.ndarray:
         return np.array([self._id(mujoco.mjtObj.mjOBJ_ACTUATOR, n) for n in names])
@@ -43,7 +47,9 @@ class BatchedSim:
     def _id(self, obj: mujoco.mjtObj, name: str) -> int:
         index = mujoco.mj_name2id(self.model, obj, name)
         if index < 0:
-            raise ModelError(f"model has no {obj.name.removeprefix('mjOBJ_').lower()} named '{name}'")
+            raise ModelError(
+                f"model has no {obj.name.removeprefix('mjOBJ_').lower()} named '{name}'"
+            )
         return index
 
     def reset(self, ids: np.ndarray) -> None:

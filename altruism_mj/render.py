@@ -15,11 +15,17 @@ from altruism_mj.errors import AltruismError
 
 
 def render_frames(
-    model: mujoco.MjModel, qpos: np.ndarray, camera: str = "angled", width: int = 640, height: int = 480
+    model: mujoco.MjModel,
+    qpos: np.ndarray,
+    camera: str = "angled",
+    width: int = 640,
+    height: int = 480,
 ) -> np.ndarray:
     """RGB frames (T, H, W, 3) uint8, one per row of ``qpos`` (T, nq)."""
     if mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, camera) < 0:
-        cameras = [mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_CAMERA, i) for i in range(model.ncam)]
+        cameras = [
+            mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_CAMERA, i) for i in range(model.ncam)
+        ]
         raise AltruismError(f"unknown camera '{camera}' (available: {', '.join(cameras)})")
     width = min(width, model.vis.global_.offwidth)
     height = min(height, model.vis.global_.offheight)

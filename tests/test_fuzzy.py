@@ -29,7 +29,7 @@ def test_sparse_matches_dense_on_random_inputs(mfs):
 def test_hallway_grid_has_2401_rules_and_16_fired():
     grid = FuzzyGrid([(0, 15), (-1, 8), (-5, 5), (-1, 8)], 7)
     assert grid.n_rules == 2401
-    index, strength = grid.fire(np.array([[3.3, 2.0, -1.0, 0.5]]))
+    index, _ = grid.fire(np.array([[3.3, 2.0, -1.0, 0.5]]))
     assert index.shape == (1, 16)
     assert len(set(index[0].tolist())) == 16
 
@@ -46,7 +46,9 @@ def test_inputs_outside_the_range_are_clipped_to_the_shoulders():
     grid = FuzzyGrid([(0.0, 10.0), (-1.0, 1.0)], 5)
     inside_index, inside_strength = grid.fire(np.array([[0.0, 1.0]]))
     outside_index, outside_strength = grid.fire(np.array([[-50.0, 7.0]]))
-    np.testing.assert_array_equal(scatter(grid, inside_index, inside_strength), scatter(grid, outside_index, outside_strength))
+    np.testing.assert_array_equal(
+        scatter(grid, inside_index, inside_strength), scatter(grid, outside_index, outside_strength)
+    )
     dense = scatter(grid, outside_index, outside_strength)[0]
     assert dense.max() == pytest.approx(1.0)  # only the corner rule (first MF, last MF) fires
     assert int(np.argmax(dense)) == 0 * 5 + 4

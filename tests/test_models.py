@@ -31,11 +31,11 @@ def test_unknown_robot_and_missing_elements_are_named(tmp_path):
         '<mujoco><worldbody><body name="base"><joint name="slide_x" type="slide"/>'
         '<geom name="g" size="0.1"/></body></worldbody></mujoco>'
     )
-    with pytest.raises(ModelError, match="robot 'no_motor.xml' has no actuator named 'force_x'"):
+    with pytest.raises(ModelError, match=r"robot 'no_motor\.xml' has no actuator named 'force_x'"):
         load_robot_spec(bad, SLIDER_INTERFACE)
     broken = tmp_path / "broken.xml"
     broken.write_text("<mujoco><worldbody><body name='base'>")
-    with pytest.raises(ModelError, match="robot 'broken.xml' is malformed MJCF"):
+    with pytest.raises(ModelError, match=r"robot 'broken\.xml' is malformed MJCF"):
         build_scene("hallway", broken, ["sharon", "diana"], SLIDER_INTERFACE)
 
 
@@ -65,11 +65,12 @@ def test_models_ship_inside_the_wheel(tmp_path):
     script = (
         "import altruism_mj.models as m, mujoco;"
         "files = m.all_model_files();"
-        "assert files and all(str(f).startswith(%r) for f in files), files;"
+        f"assert files and all(str(f).startswith({str(target)!r}) for f in files), files;"
         "[mujoco.MjModel.from_xml_path(str(f)) for f in files];"
-        "from altruism_mj.games.hallway import build_model, HallwayConfig; build_model(HallwayConfig());"
+        "from altruism_mj.games.hallway import build_model, HallwayConfig;"
+        "build_model(HallwayConfig());"
         "print(len(files))"
-    ) % str(target)
+    )
     result = subprocess.run(
         [sys.executable, "-c", script],
         capture_output=True,

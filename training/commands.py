@@ -42,11 +42,19 @@ def hyper_genes(game: GameLearning, exp: Any) -> dict[str, float]:
 
 
 def train_run(
-    game: GameLearning, exp: Any, genes: dict[str, float], seed: int, run_dir: Path, show_progress: bool = True
+    game: GameLearning,
+    exp: Any,
+    genes: dict[str, float],
+    seed: int,
+    run_dir: Path,
+    show_progress: bool = True,
 ) -> dict[str, Any]:
     """Train ``exp.train.runs`` seeds of ``genes`` as one batch, test them, write the run folder."""
     runs = exp.train.runs
-    write_json(run_dir / "config.json", {"game": game.name, "seed": seed, "genes": genes, "experiment": to_dict(exp)})
+    write_json(
+        run_dir / "config.json",
+        {"game": game.name, "seed": seed, "genes": genes, "experiment": to_dict(exp)},
+    )
     write_json(run_dir / "environment.json", environment_info(seed))
     seeds = np.random.SeedSequence(seed).spawn(runs)
     bar = _progress_bar(runs * exp.train.episodes, f"train {game.name}") if show_progress else None
@@ -59,7 +67,12 @@ def train_run(
     rollout = game.evaluate(exp, trained.actor)
     test_seconds = time.perf_counter() - test_start
     fitness = rollout.passed.mean(axis=1)
-    save_arrays(run_dir / "weights.npz", actor=trained.actor, critic=trained.critic, together=trained.together)
+    save_arrays(
+        run_dir / "weights.npz",
+        actor=trained.actor,
+        critic=trained.critic,
+        together=trained.together,
+    )
     best = int(np.argmax(fitness))
     summary = {
         "game": game.name,
@@ -97,7 +110,9 @@ def load_run(run_dir: str | Path) -> tuple[Path, GameLearning, Any, dict[str, An
 def _best_run(path: Path, requested: int | None, runs: int) -> int:
     if requested is not None:
         if not 0 <= requested < runs:
-            raise RunFolderError(f"--run {requested} is out of range: the folder holds runs 0..{runs - 1}")
+            raise RunFolderError(
+                f"--run {requested} is out of range: the folder holds runs 0..{runs - 1}"
+            )
         return requested
     summary_path = path / "summary.json"
     return int(read_json(summary_path).get("best_run", 0)) if summary_path.exists() else 0
@@ -105,15 +120,18 @@ def _best_run(path: Path, requested: int | None, runs: int) -> int:
 
 def _check_test(test: int, n_tests: int) -> None:
     if not 0 <= test < n_tests:
-        raise RunFolderError(f"--test {test} is out of range: there are {n_tests} test games (0..{n_tests - 1})")
+        raise RunFolderError(
+            f"--test {test} is out of range: there are {n_tests} test games (0..{n_tests - 1})"
+        )
 
 
 def _print_summary(summary: dict[str, Any], run_dir: Path) -> None:
     per_run = ", ".join(f"{f:.3f}" for f in summary["fitness_per_run"])
     print(
-        f"{summary['game']}: fitness {summary['fitness']:.3f} (per run: {per_run}) on {summary['n_tests']} test games\n"
-        f"  {summary['runs']} run(s) x {summary['episodes']} episodes in {summary['wall_seconds']:.1f} s, "
-        f"{summary['env_steps_per_second']:.0f} env-steps/s\n"
+        f"{summary['game']}: fitness {summary['fitness']:.3f} (per run: {per_run}) "
+        f"on {summary['n_tests']} test games\n"
+        f"  {summary['runs']} run(s) x {summary['episodes']} episodes "
+        f"in {summary['wall_seconds']:.1f} s, {summary['env_steps_per_second']:.0f} env-steps/s\n"
         f"  wrote {run_dir}"
     )
 
@@ -142,24 +160,27 @@ def evaluate_command(args: argparse.Namespace) -> int:
 
 
 def render_test(
-    game: GameLearning, exp: Any, actor: np.ndarray, test: int, out: Path, camera: str, fps: int, size: tuple[int, int]
+    game: GameLearning,
+    exp: Any,
+    actor: np.ndarray,
+    test: int,
+    out: Path,
+    camera: str,
+    fps: int,
+    size: tuple[int, int],
 ) -> Path:
     """Replay test game ``test`` with ``actor`` (2, n_rules) and write it as MP4."""
-    from altruism_mj.games.hallway import HallwayBatch
     from altruism_mj.render import render_frames, resample, write_mp4
 
+    if game.replay is None:
+        raise RunFolderError(f"game '{game.name}' cannot be rendered (it has no replay)")
     rollout = game.evaluate(exp, actor[None], record=True)
     _check_test(test, rollout.passed.shape[1])
-    position = rollout.position[0, test]
-    keep = ~np.isnan(position[:, 0])
-    times, position = rollout.time[keep], position[keep]
-    hold = np.repeat(position[-1:], max(1, fps // 2), axis=0)  # half a second on the last frame
-    env = HallwayBatch(1, exp.game)
-    qpos = np.tile(env.sim.model.qpos0, (len(times), 1))
-    qpos[:, env._x_adr] = position
+    model, times, qpos = game.replay(exp, rollout, test)
     frames_q = resample(times, qpos, fps) if len(times) > 1 else qpos
-    frames_q = np.concatenate([frames_q, np.tile(frames_q[-1:], (len(hold), 1))])
-    frames = render_frames(env.sim.model, frames_q, camera=camera, width=size[0], height=size[1])
+    hold = np.tile(frames_q[-1:], (max(1, fps // 2), 1))  # half a second on the last frame
+    frames_q = np.concatenate([frames_q, hold])
+    frames = render_frames(model, frames_q, camera=camera, width=size[0], height=size[1])
     return write_mp4(frames, out, fps=fps)
 
 
@@ -168,7 +189,9 @@ def render_command(args: argparse.Namespace) -> int:
     actor = load_arrays(path / "weights.npz")["actor"]
     run = _best_run(path, args.run, actor.shape[0])
     out = Path(args.out) if args.out else path / f"test_{args.test}.mp4"
-    written = render_test(game, exp, actor[run], args.test, out, args.camera, args.fps, (args.width, args.height))
+    written = render_test(
+        game, exp, actor[run], args.test, out, args.camera, args.fps, (args.width, args.height)
+    )
     print(f"wrote {written}")
     return 0
 
@@ -197,7 +220,9 @@ def report_command(args: argparse.Namespace) -> int:
     return 0
 
 
-def finish_tune(run_dir: Path, game_name: str, exp: Any, best_genes: dict[str, float], seed: int) -> list[str]:
+def finish_tune(
+    run_dir: Path, game_name: str, exp: Any, best_genes: dict[str, float], seed: int
+) -> list[str]:
     """After a GA: train the best genes once more, plot its test game and render a video.
 
     Everything lands in ``run_dir/best`` and is copied to ``media/``.
@@ -207,13 +232,17 @@ def finish_tune(run_dir: Path, game_name: str, exp: Any, best_genes: dict[str, f
     if best_dir.exists():
         shutil.rmtree(best_dir)
     best_dir.mkdir(parents=True)
-    one_run = exp.__class__(**{**exp.__dict__, "train": exp.train.__class__(**{**exp.train.__dict__, "runs": 1})})
+    one_run = exp.__class__(
+        **{**exp.__dict__, "train": exp.train.__class__(**{**exp.train.__dict__, "runs": 1})}
+    )
     summary = train_run(game, one_run, best_genes, seed, best_dir, show_progress=True)
     actor = load_arrays(best_dir / "weights.npz")["actor"]
     passed = summary["passed"][0]
     test = int(np.argmax(passed)) if any(passed) else 0  # show a passed game when there is one
     written = report_run(best_dir, game, one_run, test, 0)
-    video = render_test(game, one_run, actor[0], test, best_dir / f"test_{test}.mp4", "angled", 30, (640, 480))
+    video = render_test(
+        game, one_run, actor[0], test, best_dir / f"test_{test}.mp4", "angled", 30, (640, 480)
+    )
     written.append(str(video))
     media = Path("media") / f"{game_name}"
     media.mkdir(parents=True, exist_ok=True)

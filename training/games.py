@@ -27,6 +27,7 @@ class GameLearning:
     train: Callable[..., Any]  # (exp, genes, seeds, progress) -> trained batch with .actor
     evaluate: Callable[..., Any]  # (exp, actor, record=False) -> rollout with .passed
     report: Callable[..., list[str]] | None = None  # (exp, rollout, test, out_dir) -> files
+    replay: Callable[..., Any] | None = None  # (exp, rollout, test) -> (model, times, qpos)
 
 
 _REGISTRY: dict[str, GameLearning] = {}
@@ -41,7 +42,9 @@ def get_game(name: str) -> GameLearning:
     try:
         return _REGISTRY[name]
     except KeyError:
-        raise ConfigError(f"unknown game '{name}' (available: {', '.join(sorted(_REGISTRY))})") from None
+        raise ConfigError(
+            f"unknown game '{name}' (available: {', '.join(sorted(_REGISTRY))})"
+        ) from None
 
 
 def game_names() -> list[str]:
@@ -62,6 +65,7 @@ def _ensure_builtin() -> None:
                 train=hallway.train,
                 evaluate=hallway.evaluate,
                 report=hallway_report.plot_test_game,
+                replay=hallway.replay,
             )
         )
 
@@ -78,7 +82,10 @@ class RunResult:
 
 
 def train_and_test(
-    game_name: str, exp: Any, genes: Sequence[dict[str, float]], seeds: Sequence[np.random.SeedSequence]
+    game_name: str,
+    exp: Any,
+    genes: Sequence[dict[str, float]],
+    seeds: Sequence[np.random.SeedSequence],
 ) -> list[RunResult]:
     """Train the runs as one batch, then run the test games; the unit of work of executors."""
     game = get_game(game_name)

@@ -33,8 +33,12 @@ class HallwayLearner:
     alpha: float = setting(0.1, "critic learning rate (SPEC: 0.1)", lo=0.0)
     beta: float = setting(0.05, "actor learning rate (SPEC: 0.05)", lo=0.0)
     position_range: tuple[float, float] = setting((0.0, 15.0), "own position input range, m")
-    velocity_range: tuple[float, float] = setting((-1.0, 8.0), "velocity input range (own and partner), m/s")
-    relative_range: tuple[float, float] = setting((-5.0, 5.0), "partner-minus-own position input range, m")
+    velocity_range: tuple[float, float] = setting(
+        (-1.0, 8.0), "velocity input range (own and partner), m/s"
+    )
+    relative_range: tuple[float, float] = setting(
+        (-5.0, 5.0), "partner-minus-own position input range, m"
+    )
     force_limit: float = setting(3.0, "actor output limit, N (SPEC: 3)", lo=0.0, lo_open=True)
 
     def ranges(self) -> list[tuple[float, float]]:
@@ -139,7 +143,9 @@ def train(
         flat_next, strength_next = _fire(grid, facl, env)
         terminal = np.repeat(step.terminated, 2)
         value_next = np.where(terminal, 0.0, facl.value(flat_next, strength_next))
-        facl.update(flat, strength, step.reward.ravel(), value_next, u_taken - u, np.repeat(active, 2))
+        facl.update(
+            flat, strength, step.reward.ravel(), value_next, u_taken - u, np.repeat(active, 2)
+        )
 
         done = step.terminated | step.truncated
         if done.any():
@@ -203,10 +209,14 @@ def evaluate(
     exp: HallwayExperiment, actor: np.ndarray, record: bool = False, tests: np.ndarray | None = None
 ) -> HallwayRollout:
     """Play every test game greedily (no noise) for every run in ``actor`` (runs, 2, n_rules)."""
-    starts = hallway_tests(exp.test_version) if tests is None else np.asarray(tests, dtype=np.float64)
+    starts = (
+        hallway_tests(exp.test_version) if tests is None else np.asarray(tests, dtype=np.float64)
+    )
     runs, n_tests = actor.shape[0], len(starts)
     policy = greedy_policy(exp, np.repeat(actor, n_tests, axis=0))
-    played = play(exp.game, np.tile(starts, (runs, 1)), policy, record=record, nthread=exp.train.threads)
+    played = play(
+        exp.game, np.tile(starts, (runs, 1)), policy, record=record, nthread=exp.train.threads
+    )
     shape = (runs, n_tests, played.position.shape[1], 2)
     return HallwayRollout(
         passed=played.together.reshape(runs, n_tests),
@@ -216,6 +226,16 @@ def evaluate(
         force=played.force.reshape(shape),
         steps=played.steps.reshape(runs, n_tests),
     )
+
+
+def replay(exp: HallwayExperiment, rollout: HallwayRollout, test: int, run: int = 0):
+    """The model and per-step qpos of one recorded test game, for rendering."""
+    position = rollout.position[run, test]
+    keep = ~np.isnan(position[:, 0])
+    env = HallwayBatch(1, exp.game)
+    qpos = np.tile(env.sim.model.qpos0, (int(keep.sum()), 1))
+    qpos[:, env.x_address] = position[keep]
+    return env.sim.model, rollout.time[keep], qpos
 
 
 def fitness(rollout: HallwayRollout) -> np.ndarray:

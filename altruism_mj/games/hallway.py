@@ -34,26 +34,41 @@ REWARD_TERMS = ("progress", "proximity", "finish_together", "finish_alone")
 class HallwayConfig:
     """Physics and rules of the hallway. Defaults are the quick scale; paper.toml sets 1 ms."""
 
-    timestep: float = setting(0.01, "physics timestep in seconds (the reference uses 0.001)", lo=0.0, lo_open=True)
-    control_period: float = setting(0.1, "seconds a force is held between learning steps", lo=0.0, lo_open=True)
-    max_episode_seconds: float = setting(80.0, "episode time limit in seconds (SPEC: 80)", lo=0.0, lo_open=True)
+    timestep: float = setting(
+        0.01, "physics timestep in seconds (the reference uses 0.001)", lo=0.0, lo_open=True
+    )
+    control_period: float = setting(
+        0.1, "seconds a force is held between learning steps", lo=0.0, lo_open=True
+    )
+    max_episode_seconds: float = setting(
+        80.0, "episode time limit in seconds (SPEC: 80)", lo=0.0, lo_open=True
+    )
     hall_length: float = setting(15.0, "distance from the start line to the finish line, m", lo=1.0)
-    together_distance: float = setting(0.3, "max gap between agents when the first crosses, m", lo=0.0)
+    together_distance: float = setting(
+        0.3, "max gap between agents when the first crosses, m", lo=0.0
+    )
     reward_together: float = setting(15.0, "terminal reward to both for finishing together")
     reward_alone: float = setting(3.0, "terminal reward for finishing alone")
     proximity_gain: float = setting(0.01, "scale of the partner-proximity shaping term")
-    proximity_width: float = setting(0.1, "length scale of the proximity term, m", lo=0.0, lo_open=True)
-    start_range: tuple[float, float] = setting((0.0, 12.0), "training starts: uniform x range, m", lo=0.0)
+    proximity_width: float = setting(
+        0.1, "length scale of the proximity term, m", lo=0.0, lo_open=True
+    )
+    start_range: tuple[float, float] = setting(
+        (0.0, 12.0), "training starts: uniform x range, m", lo=0.0
+    )
     robot: str = setting("slider", "robot model name in models/robots, or a path to an MJCF file")
 
     def validate(self) -> None:
         steps = self.control_period / self.timestep
         if abs(steps - round(steps)) > 1e-6 or round(steps) < 1:
             raise ValueError(
-                f"control_period ({self.control_period}) must be a positive multiple of timestep ({self.timestep})"
+                f"control_period ({self.control_period}) must be a positive multiple of "
+                f"timestep ({self.timestep})"
             )
         if not self.start_range[0] < self.start_range[1] < self.hall_length:
-            raise ValueError(f"start_range {self.start_range} must be increasing and below hall_length")
+            raise ValueError(
+                f"start_range {self.start_range} must be increasing and below hall_length"
+            )
 
     @property
     def substeps(self) -> int:
@@ -94,8 +109,8 @@ class HallwayBatch:
         self.n_envs = n_envs
         self.sim = BatchedSim(build_model(config), n_envs, config.substeps, nthread=nthread)
         joints = [f"{a}/slide_x" for a in AGENTS]
-        self._x_adr = self.sim.joint_qpos_address(joints)
-        self._v_adr = self.sim.joint_dof_address(joints)
+        self.x_address = self.sim.joint_qpos_address(joints)
+        self.v_address = self.sim.joint_dof_address(joints)
         self._u_ids = self.sim.actuator_ids([f"{a}/force_x" for a in AGENTS])
         self.w = np.full(n_envs, 0.5)
         self.steps = np.zeros(n_envs, dtype=np.int64)
@@ -106,11 +121,11 @@ class HallwayBatch:
     # named accessors -------------------------------------------------------------------------
     def positions(self) -> np.ndarray:
         """(n_envs, 2) x of sharon and diana, m."""
-        return self.sim.qpos[:, self._x_adr]
+        return self.sim.qpos[:, self.x_address]
 
     def velocities(self) -> np.ndarray:
         """(n_envs, 2) velocity along the hall, m/s."""
-        return self.sim.qvel[:, self._v_adr]
+        return self.sim.qvel[:, self.v_address]
 
     def observations(self) -> np.ndarray:
         """(n_envs, 2, 4): own x, own v, partner x - own x, partner v (SPEC 2.1)."""
@@ -134,7 +149,7 @@ class HallwayBatch:
             return
         self.sim.reset(ids)
         qpos = self.sim.qpos
-        qpos[np.ix_(ids, self._x_adr)] = starts
+        qpos[np.ix_(ids, self.x_address)] = starts
         self.sim.qvel[ids] = 0.0
         self.sim.ctrl[ids] = 0.0
         self.sim.forward(ids)
@@ -242,7 +257,9 @@ def play(
     return HallwayEpisodes(together, steps, clock, position, velocity, force_trace)
 
 
-def wait_for_partner(obs: np.ndarray, gain: float = 3.0, damping: float = 3.0, force: float = 3.0) -> np.ndarray:
+def wait_for_partner(
+    obs: np.ndarray, gain: float = 3.0, damping: float = 3.0, force: float = 3.0
+) -> np.ndarray:
     """Scripted altruist: full force, less a PD term that holds the leader back for its partner."""
     relative, own_v, partner_v = obs[..., 2], obs[..., 1], obs[..., 3]
     return np.clip(force + gain * relative + damping * (partner_v - own_v), -force, force)
