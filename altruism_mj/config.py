@@ -68,12 +68,12 @@ def _check_range(value: Any, key: str, source: str, meta: Mapping[str, Any]) -> 
         raise ConfigError(f"{source}: '{key}' = {value!r} is not one of {', '.join(choices)}")
 
 
-def _convert(value: Any, tp: Any, key: str, source: str) -> Any:
+def _convert(value: Any, tp: Any, key: str, source: str, base: Any = None) -> Any:
     origin = typing.get_origin(tp)
     if dataclasses.is_dataclass(tp):
         if not isinstance(value, Mapping):
             raise ConfigError(f"{source}: '{key}' must be a table, got {value!r}")
-        return from_mapping(tp, value, source, prefix=f"{key}.")
+        return from_mapping(tp, value, source, prefix=f"{key}.", base=base)
     if tp is float:
         return float(_check_number(value, key, source, integer=False))
     if tp is int:
@@ -111,8 +111,23 @@ def _convert(value: Any, tp: Any, key: str, source: str) -> Any:
     raise ConfigError(f"{source}: '{key}' has unsupported type {_type_name(tp)}")
 
 
-def from_mapping(cls: type[T], data: Mapping[str, Any], source: str, prefix: str = "") -> T:
-    """Build ``cls`` from a mapping, rejecting unknown keys, wrong types and out-of-range values."""
+def _field_default(f: dataclasses.Field) -> Any:
+    if f.default is not dataclasses.MISSING:
+        return f.default
+    if f.default_factory is not dataclasses.MISSING:
+        return f.default_factory()
+    return None
+
+
+def from_mapping(
+    cls: type[T], data: Mapping[str, Any], source: str, prefix: str = "", base: Any = None
+) -> T:
+    """Build ``cls`` from a mapping, rejecting unknown keys, wrong types and out-of-range values.
+
+    Keys missing from ``data`` keep the values of ``base`` (default: the class defaults), so a
+    table that sets one key of a section, e.g. ``[ga] population = 4``, keeps the section's
+    other values, including those that the enclosing config's default gives it.
+    """
     hints = typing.get_type_hints(cls)
     fields = {f.name: f for f in dataclasses.fields(cls)}  # type: ignore[arg-type]
     unknown = sorted(set(data) - set(fields))
@@ -120,9 +135,14 @@ def from_mapping(cls: type[T], data: Mapping[str, Any], source: str, prefix: str
         known = ", ".join(sorted(fields))
         raise ConfigError(f"{source}: unknown key '{prefix}{unknown[0]}' (known keys: {known})")
     kwargs: dict[str, Any] = {}
+    if base is not None:
+        kwargs = {name: getattr(base, name) for name in fields}
     for name, value in data.items():
         key = f"{prefix}{name}"
-        converted = _convert(value, hints[name], key, source)
+        inner_base = kwargs.get(name)
+        if inner_base is None and dataclasses.is_dataclass(hints[name]):
+            inner_base = _field_default(fields[name])
+        converted = _convert(value, hints[name], key, source, base=inner_base)
         _check_range(converted, key, source, fields[name].metadata)
         kwargs[name] = converted
     try:

@@ -11,7 +11,9 @@ from training.fuzzy import FuzzyGrid
 
 def make(n_learners=2, gamma=0.9, sigma=0.5):
     grid = FuzzyGrid([(0.0, 2.0), (0.0, 2.0)], 3)  # centres 0, 1, 2 on each input; 9 rules
-    return grid, FACL(grid, n_learners, gamma=gamma, sigma=sigma, alpha=0.1, beta=0.05, output_limits=(-3.0, 3.0))
+    return grid, FACL(
+        grid, n_learners, gamma=gamma, sigma=sigma, alpha=0.1, beta=0.05, output_limits=(-3.0, 3.0)
+    )
 
 
 def test_one_update_matches_hand_computed_numbers():
@@ -27,7 +29,9 @@ def test_one_update_matches_hand_computed_numbers():
     u = facl.actor_output(flat, strength)[0]
     assert u == pytest.approx(0.5)
     reward, v_next, u_taken = 1.0, 3.0, 0.9
-    delta = facl.update(flat, strength, np.array([reward]), np.array([v_next]), np.array([u_taken - u]))[0]
+    delta = facl.update(
+        flat, strength, np.array([reward]), np.array([v_next]), np.array([u_taken - u])
+    )[0]
     assert delta == pytest.approx(1.0 + 0.9 * 3.0 - v_s)
     expected_critic = np.arange(9, dtype=float)
     expected_critic[[1, 4]] += 0.1 * delta * 0.5
@@ -46,7 +50,14 @@ def test_rules_that_did_not_fire_do_not_change_and_learners_are_independent():
     x = rng.uniform(0, 2, size=(3, 2))
     index, strength = grid.fire(x)
     flat = facl.flat_index(index)
-    facl.update(flat, strength, np.ones(3), np.zeros(3), np.full(3, 0.3), learning=np.array([True, False, True]))
+    facl.update(
+        flat,
+        strength,
+        np.ones(3),
+        np.zeros(3),
+        np.full(3, 0.3),
+        learning=np.array([True, False, True]),
+    )
     fired = np.zeros_like(before_c, dtype=bool)
     for r in range(3):
         fired[r, index[r][strength[r] > 0]] = True

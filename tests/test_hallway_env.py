@@ -20,7 +20,9 @@ from altruism_mj.testsets import HALLWAY_SEED, generate_hallway, hallway_tests
 
 @pytest.mark.parametrize("timestep,control", [(0.01, 0.1), (0.001, 0.01)])
 def test_constant_force_gives_the_analytic_velocity(timestep, control):
-    config = HallwayConfig(timestep=timestep, control_period=control, hall_length=1000.0, start_range=(0.0, 1.0))
+    config = HallwayConfig(
+        timestep=timestep, control_period=control, hall_length=1000.0, start_range=(0.0, 1.0)
+    )
     env = HallwayBatch(3, config)
     env.reset(np.arange(3), np.full((3, 2), 100.0))  # far from the back wall
     forces = np.array([[3.0, 1.0], [-2.0, 0.5], [0.0, 2.5]])
@@ -61,7 +63,12 @@ def test_reward_terms_sum_exactly_to_the_reward_over_whole_episodes():
     for _ in range(300):
         step = env.step(rng.uniform(-1, 3, size=(8, 2)))
         assert set(step.terms) == set(REWARD_TERMS)
-        total = step.terms["progress"] + step.terms["proximity"] + step.terms["finish_together"] + step.terms["finish_alone"]
+        total = (
+            step.terms["progress"]
+            + step.terms["proximity"]
+            + step.terms["finish_together"]
+            + step.terms["finish_alone"]
+        )
         np.testing.assert_array_equal(total, step.reward)
         assert np.isfinite(step.reward).all()
         done = np.flatnonzero(step.terminated | step.truncated)

@@ -29,7 +29,9 @@ def test_short_training_learns_to_wait_for_the_partner():
 def test_quick_config_reaches_fitness_0_9(tmp_path):
     """The issue's acceptance: `train hallway --config quick.toml --seed 0` reaches >= 0.9."""
     out = tmp_path / "quick"
-    result = run_cli("train", "hallway", "--config", str(QUICK), "--seed", "0", "--out", str(out), timeout=900)
+    result = run_cli(
+        "train", "hallway", "--config", str(QUICK), "--seed", "0", "--out", str(out), timeout=900
+    )
     assert result.returncode == 0, result.stderr
     summary = json.loads((out / "summary.json").read_text())
     assert summary["fitness"] >= 0.9, summary["fitness_per_run"]

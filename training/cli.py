@@ -17,20 +17,36 @@ from altruism_mj.errors import AltruismError
 def _common(parser: argparse.ArgumentParser, out: bool = True, seed: bool = True) -> None:
     parser.add_argument("--config", help="TOML config file (default: built-in quick defaults)")
     parser.add_argument(
-        "--set", dest="overrides", action="append", default=[], metavar="K=V",
+        "--set",
+        dest="overrides",
+        action="append",
+        default=[],
+        metavar="K=V",
         help="override a config value, e.g. --set train.episodes=500 (repeatable)",
     )
     if seed:
-        parser.add_argument("--seed", type=int, default=0, help="root seed of the run (default 0)")
+        parser.add_argument(
+            "--seed", type=int, default=None, help="root seed of the run (default 0)"
+        )
     if out:
-        parser.add_argument("--out", help="run folder to write (default: runs/<command>-<game>-<time>)")
+        parser.add_argument(
+            "--out", help="run folder to write (default: runs/<command>-<game>-<time>)"
+        )
 
 
 def _executor_args(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--executor", choices=("serial", "process", "ray"), default="process",
-                        help="where batches run (default: process, on all local cores)")
-    parser.add_argument("--workers", type=int, default=None, help="parallel workers (default: all cores)")
-    parser.add_argument("--address", default=None, help="Ray cluster address to join (with --executor ray)")
+    parser.add_argument(
+        "--executor",
+        choices=("serial", "process", "ray"),
+        default="process",
+        help="where batches run (default: process, on all local cores)",
+    )
+    parser.add_argument(
+        "--workers", type=int, default=None, help="parallel workers (default: all cores)"
+    )
+    parser.add_argument(
+        "--address", default=None, help="Ray cluster address to join (with --executor ray)"
+    )
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -48,7 +64,9 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("render", help="render a test game of a run to MP4 (offscreen)")
     p.add_argument("run_dir")
     p.add_argument("--test", type=int, default=0, help="test game index (default 0)")
-    p.add_argument("--run", type=int, default=None, help="which run of the batch (default: the best)")
+    p.add_argument(
+        "--run", type=int, default=None, help="which run of the batch (default: the best)"
+    )
     p.add_argument("--out", help="output .mp4 (default: RUN_DIR/test_<K>.mp4)")
     p.add_argument("--camera", default="angled", help="camera name (default: angled)")
     p.add_argument("--fps", type=int, default=30)
@@ -98,7 +116,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"altruism-mj {args.command}: error: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
-        print(f"altruism-mj {args.command}: interrupted; the run folder holds what was finished", file=sys.stderr)
+        print(
+            f"altruism-mj {args.command}: interrupted; the run folder holds what was finished",
+            file=sys.stderr,
+        )
         return 130
     parser.error(f"unknown command {args.command}")
     return 2

@@ -140,7 +140,8 @@ def train_command(args: argparse.Namespace) -> int:
     game = get_game(args.game)
     exp = load_experiment(game.experiment, args.config, args.overrides)
     run_dir = new_run_dir(args.out, "train", game.name)
-    summary = train_run(game, exp, hyper_genes(game, exp), args.seed, run_dir)
+    seed = 0 if args.seed is None else args.seed
+    summary = train_run(game, exp, hyper_genes(game, exp), seed, run_dir)
     _print_summary(summary, run_dir)
     return 0
 

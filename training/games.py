@@ -77,8 +77,8 @@ class RunResult:
     genes: dict[str, float]
     fitness: float
     passed: list[bool]
-    train_seconds: float
-    env_steps: int
+    batch_seconds: float  # wall time of the whole batch this run was trained in, with its tests
+    env_steps: int  # physics steps of this run's training
 
 
 def train_and_test(
@@ -93,14 +93,16 @@ def train_and_test(
     trained = game.train(exp, genes, seeds)
     rollout = game.evaluate(exp, trained.actor)
     seconds = time.perf_counter() - start
-    per_run_steps = trained.env_steps // max(len(genes), 1)
+    per_run_steps = getattr(trained, "env_steps_per_run", None)
+    if per_run_steps is None:  # a trainer that only counts the batch: share it evenly
+        per_run_steps = [trained.env_steps // max(len(genes), 1)] * len(genes)
     return [
         RunResult(
             genes=dict(g),
             fitness=float(rollout.passed[i].mean()),
             passed=[bool(p) for p in rollout.passed[i]],
-            train_seconds=seconds,
-            env_steps=per_run_steps,
+            batch_seconds=seconds,
+            env_steps=int(per_run_steps[i]),
         )
         for i, g in enumerate(genes)
     ]

@@ -78,6 +78,12 @@ class TrainedHallway:
     episode_steps: np.ndarray  # (runs, episodes) control steps per episode
     env_steps: int  # physics steps summed over the batch
     wall_seconds: float
+    substeps: int = 1
+
+    @property
+    def env_steps_per_run(self) -> np.ndarray:
+        """(runs,) physics steps of each run's training."""
+        return self.episode_steps.sum(axis=1) * self.substeps
 
 
 def make_grid(learner: HallwayLearner) -> FuzzyGrid:
@@ -170,6 +176,7 @@ def train(
         episode_steps=episode_steps,
         env_steps=env_steps,
         wall_seconds=time.perf_counter() - start_time,
+        substeps=env.sim.substeps,
     )
 
 

@@ -1,0 +1,397 @@
+"""``altruism-mj tune``: the GA over batched trainings, with a resumable run folder.
+
+Each iteration's members are cut, in member order, into fixed chunks of ``ga.members_per_batch``;
+a chunk is one :func:`training.games.train_and_test` call (one batched training) and the chunks
+go through the executor. The chunking depends on the config only, and a run's result depends on
+its genes and seed only, so serial, process and Ray runs write the same history.
+
+The run folder:
+
+- ``config.json``: command, game, root seed and the resolved experiment;
+- ``environment.json``: versions, machine, seed tree (plus one entry per resume);
+- ``history.jsonl``: one line per iteration (every member's genes, this iteration's score, its
+  fitness estimate and evaluation count; mean and max fitness; the best so far; wall seconds);
+- ``checkpoint.json``: after every iteration, the GA state to continue from;
+- ``summary.json`` and ``fitness.png`` at the end.
+
+The history line of an iteration is appended before its checkpoint is written. A run killed at
+any moment therefore has a checkpoint at iteration n and n or n + 1 history lines (the last maybe
+torn); ``--resume`` keeps the first n lines byte for byte and redoes iteration n, which the seed
+tree makes identical. Elites are re-trained every iteration (see :mod:`training.ga`).
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import importlib.util
+import io
+import json
+import time
+from dataclasses import replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from tqdm import tqdm
+
+from altruism_mj.config import apply_overrides, from_mapping, to_dict
+from altruism_mj.errors import RunFolderError
+from training import ga
+from training.config import load_experiment
+from training.executors import Executor, make_executor
+from training.games import get_game, train_and_test
+from training.runfolder import (
+    append_jsonl,
+    atomic_write_bytes,
+    environment_info,
+    new_run_dir,
+    read_json,
+    read_jsonl,
+    require_run_dir,
+    write_json,
+)
+
+COMMAND = "tune"
+CHECKPOINT_VERSION = 1
+SEED_TREE = {
+    "population of iteration i": "SeedSequence(root, spawn_key=(i, 0))",
+    "training of member m of iteration i": "SeedSequence(root, spawn_key=(i, 1, m))",
+}
+
+
+def tune_command(args: argparse.Namespace) -> int:
+    """CLI entry: resolve config and folder, run the GA, call the video hook, print a summary."""
+    game = get_game(args.game)
+    if args.resume:
+        run_dir = require_run_dir(args.resume)
+        exp, seed = _resumed_config(run_dir, game.name, game.experiment, args)
+        if (run_dir / "summary.json").is_file():
+            print(f"tune run already finished: {run_dir} (nothing to do)")
+            return 0
+    else:
+        exp = load_experiment(game.experiment, args.config, args.overrides)
+        seed = 0 if args.seed is None else args.seed
+        source = args.config or "defaults"
+        ga.check_config(exp.ga, game.genes, source)
+    with make_executor(args.executor, args.workers, args.address) as executor:
+        if not args.resume:
+            run_dir = new_run_dir(args.out, COMMAND, game.name)
+        summary = run_tune(
+            game.name, exp, seed, run_dir, executor, progress=True, resume=bool(args.resume)
+        )
+    files: list[str] = []
+    if not args.no_video:
+        files = _finish_hook(run_dir, game.name, exp, summary["best"], seed)
+    print(format_summary(summary, run_dir, files))
+    return 0
+
+
+def run_tune(
+    game_name: str,
+    exp: Any,
+    seed: int,
+    run_dir: str | Path,
+    executor: Executor,
+    progress: bool = True,
+    resume: bool = False,
+) -> dict[str, Any]:
+    """Run (or, with ``resume``, continue) the GA in ``run_dir``; returns the summary dict."""
+    game = get_game(game_name)
+    cfg = exp.ga
+    ga.check_config(cfg, game.genes)
+    run_dir = Path(run_dir)
+    config = {"command": COMMAND, "game": game_name, "seed": seed, "experiment": to_dict(exp)}
+    history = run_dir / "history.jsonl"
+    if resume:
+        require_run_dir(run_dir)
+        _check_same(run_dir, config)
+        if (run_dir / "summary.json").is_file():
+            if progress:
+                print(f"tune run already finished: {run_dir} (nothing to do)")
+            return read_json(run_dir / "summary.json")
+        state = _reconcile(run_dir, cfg, seed)
+        _note_resume(run_dir, seed, executor)
+    else:
+        new_run_dir(run_dir, COMMAND, game_name)  # refuses a non-empty folder
+        write_json(run_dir / "config.json", config)
+        write_json(run_dir / "environment.json", _environment(seed, executor))
+        state = ga.initial_state(cfg, seed)
+    state = _loop(game_name, exp, seed, run_dir, executor, state, progress)
+    summary = _summary(game_name, cfg, seed, run_dir, state)
+    _plot(read_jsonl(history), run_dir / "fitness.png")
+    write_json(run_dir / "summary.json", summary)
+    return summary
+
+
+# --- the loop ---------------------------------------------------------------------------------
+
+
+def _loop(
+    game_name: str,
+    exp: Any,
+    seed: int,
+    run_dir: Path,
+    executor: Executor,
+    state: ga.GAState,
+    progress: bool,
+) -> ga.GAState:
+    cfg = exp.ga
+    per_batch = cfg.members_per_batch
+    outer = tqdm(
+        total=cfg.iterations,
+        initial=state.iteration,
+        desc="GA iterations",
+        unit="it",
+        disable=not progress,
+        dynamic_ncols=True,
+    )
+    inner = tqdm(
+        total=cfg.population,
+        desc="members",
+        unit="member",
+        leave=False,
+        disable=not progress,
+        dynamic_ncols=True,
+    )
+    best = state.best()
+    if best is not None:
+        outer.set_postfix(best=f"{best.fitness:.3f}")
+    clock = time.perf_counter()
+
+    def evaluate(
+        iteration: int, genes: list[ga.Genes], seeds: list[np.random.SeedSequence]
+    ) -> list[float]:
+        inner.reset(total=len(genes))
+        inner.set_description(f"iteration {iteration} members")
+        tasks = [
+            (game_name, exp, genes[k : k + per_batch], seeds[k : k + per_batch])
+            for k in range(0, len(genes), per_batch)
+        ]
+
+        def describe(index: int, task: tuple[Any, ...]) -> str:
+            first = index * per_batch
+            members = ", ".join(
+                f"member {first + j} {task[2][j]} seed {_seed_name(s)}"
+                for j, s in enumerate(task[3])
+            )
+            return f"GA iteration {iteration} batch {index} ({members})"
+
+        chunks = executor.map(
+            train_and_test, tasks, on_done=lambda i, res: inner.update(len(res)), describe=describe
+        )
+        return [run.fitness for chunk in chunks for run in chunk]
+
+    def on_iteration(new: ga.GAState, record: dict[str, Any]) -> ga.GAState:
+        nonlocal clock
+        now = time.perf_counter()
+        elapsed = float(new.extra.get("elapsed_seconds", 0.0)) + (now - clock)
+        record["wall_seconds"] = now - clock
+        record["elapsed_seconds"] = elapsed
+        append_jsonl(run_dir / "history.jsonl", record)  # before the checkpoint: see module doc
+        new = replace(new, extra={**new.extra, "elapsed_seconds": elapsed})
+        _write_checkpoint(run_dir, seed, new)
+        outer.update(1)
+        outer.set_postfix(best=f"{record['best']['fitness']:.3f}")
+        clock = time.perf_counter()
+        return new
+
+    try:
+        return ga.run_ga(cfg, seed, evaluate, state=state, on_iteration=on_iteration)
+    finally:
+        inner.close()
+        outer.close()
+
+
+def _seed_name(seed: np.random.SeedSequence) -> str:
+    return f"SeedSequence({seed.entropy}, spawn_key={tuple(seed.spawn_key)})"
+
+
+# --- folder: checkpoint, resume, summary --------------------------------------------------------
+
+
+def _write_checkpoint(run_dir: Path, seed: int, state: ga.GAState) -> None:
+    write_json(
+        run_dir / "checkpoint.json",
+        {"version": CHECKPOINT_VERSION, "seed": seed, "state": state.to_json()},
+    )
+
+
+def _reconcile(run_dir: Path, cfg: Any, seed: int) -> ga.GAState:
+    """The state to continue from, with history.jsonl cut back to the checkpoint's iterations."""
+    checkpoint = run_dir / "checkpoint.json"
+    if checkpoint.is_file():
+        data = read_json(checkpoint)
+        if data.get("version") != CHECKPOINT_VERSION or data.get("seed") != seed:
+            raise RunFolderError(
+                f"{checkpoint}: not a checkpoint of this run (version or seed differs)"
+            )
+        try:
+            state = ga.GAState.from_json(data["state"])
+        except (KeyError, TypeError, ValueError) as exc:
+            raise RunFolderError(f"{checkpoint}: malformed GA state ({exc})") from None
+        if len(state.population) != cfg.population or not 0 < state.iteration <= cfg.iterations:
+            raise RunFolderError(f"{checkpoint}: GA state does not fit the config")
+    else:  # killed before the first iteration finished
+        state = ga.initial_state(cfg, seed)
+    history = run_dir / "history.jsonl"
+    records = read_jsonl(history, repair=True)  # drops a torn last line
+    n = state.iteration
+    if len(records) < n or any(r.get("iteration") != k for k, r in enumerate(records)):
+        raise RunFolderError(
+            f"{history}: {len(records)} iterations recorded, but the checkpoint is after iteration "
+            f"{n - 1}; the folder was changed by hand"
+        )
+    if len(records) > n:  # the kill fell between the history line and the checkpoint
+        lines = history.read_bytes().split(b"\n")
+        atomic_write_bytes(history, b"".join(line + b"\n" for line in lines[:n]))
+    return state
+
+
+def _check_same(run_dir: Path, config: dict[str, Any]) -> None:
+    saved = read_json(run_dir / "config.json")
+    wanted = json.loads(json.dumps(config))  # the same normalisation as the saved file
+    for key in ("command", "game", "seed"):
+        if saved.get(key) != wanted[key]:
+            raise RunFolderError(
+                f"{run_dir}: run folder has {key} {saved.get(key)!r}, not {wanted[key]!r}"
+            )
+    difference = _first_difference(saved.get("experiment"), wanted["experiment"])
+    if difference is not None:
+        raise RunFolderError(f"{run_dir}: config does not match the run folder's ({difference})")
+
+
+def _first_difference(saved: Any, given: Any, prefix: str = "") -> str | None:
+    if isinstance(saved, dict) and isinstance(given, dict):
+        for key in sorted(set(saved) | set(given)):
+            name = f"{prefix}{key}"
+            if key not in saved or key not in given:
+                return f"'{name}' is only in the {'given config' if key in given else 'folder'}"
+            found = _first_difference(saved[key], given[key], f"{name}.")
+            if found is not None:
+                return found
+        return None
+    if saved != given:
+        return f"'{prefix.rstrip('.')}' is {saved!r} in the folder, {given!r} given"
+    return None
+
+
+def _resumed_config(
+    run_dir: Path, game_name: str, experiment: type, args: argparse.Namespace
+) -> tuple[Any, int]:
+    """Config and seed of a folder to resume; a --config, --set or --seed given must agree."""
+    path = run_dir / "config.json"
+    saved = read_json(path)
+    if saved.get("command") != COMMAND:
+        raise RunFolderError(f"{run_dir}: not a tune run (command {saved.get('command')!r})")
+    if saved.get("game") != game_name:
+        raise RunFolderError(
+            f"{run_dir}: run folder is for game {saved.get('game')!r}, not {game_name!r}"
+        )
+    exp = from_mapping(experiment, saved["experiment"], str(path))
+    if args.config or args.overrides:
+        # --set alone applies to the folder's config; with --config, to that file
+        if args.config:
+            given = load_experiment(experiment, args.config, args.overrides)
+        else:
+            data = apply_overrides(saved["experiment"], args.overrides)
+            given = from_mapping(experiment, data, f"{path} (with --set)")
+        difference = _first_difference(saved["experiment"], json.loads(json.dumps(to_dict(given))))
+        if difference is not None:
+            raise RunFolderError(
+                f"{run_dir}: config does not match the run folder's ({difference})"
+            )
+    seed = int(saved["seed"])
+    if args.seed is not None and args.seed != seed:
+        raise RunFolderError(f"{run_dir}: run folder has seed {seed}, not {args.seed}")
+    return exp, seed
+
+
+def _environment(seed: int, executor: Executor) -> dict[str, Any]:
+    info = environment_info(seed)
+    info["seed_tree"] = SEED_TREE
+    info["executor"] = {"kind": executor.kind, "workers": executor.workers}
+    return info
+
+
+def _note_resume(run_dir: Path, seed: int, executor: Executor) -> None:
+    path = run_dir / "environment.json"
+    info = read_json(path) if path.is_file() else _environment(seed, executor)
+    info.setdefault("resumes", []).append(_environment(seed, executor))
+    write_json(path, info)
+
+
+def _summary(
+    game_name: str, cfg: Any, seed: int, run_dir: Path, state: ga.GAState
+) -> dict[str, Any]:
+    best = state.best()
+    assert best is not None
+    return {
+        "command": COMMAND,
+        "game": game_name,
+        "seed": seed,
+        "best": best.genes,
+        "best_fitness": best.fitness,
+        "best_evals": best.evals,
+        "best_id": best.id,
+        "iterations": cfg.iterations,
+        "population": cfg.population,
+        "wall_seconds": float(state.extra.get("elapsed_seconds", 0.0)),
+        "run_dir": str(run_dir),
+        "history": "history.jsonl",  # relative to the run folder, like the files below
+        "checkpoint": "checkpoint.json",
+        "plot": "fitness.png",
+    }
+
+
+def _plot(records: list[dict[str, Any]], path: Path) -> None:
+    """Mean and max fitness per iteration (and the best so far); no global matplotlib state."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    iterations = [r["iteration"] for r in records]
+    fig = Figure(figsize=(6.4, 4.0), layout="constrained")
+    FigureCanvasAgg(fig)
+    ax = fig.add_subplot()
+    ax.plot(iterations, [r["mean_fitness"] for r in records], "o-", label="mean")
+    ax.plot(iterations, [r["max_fitness"] for r in records], "s-", label="max")
+    ax.plot(iterations, [r["best"]["fitness"] for r in records], "k--", lw=1, label="best so far")
+    ax.set_xlabel("GA iteration")
+    ax.set_ylabel("fitness (fraction of tests passed)")
+    ax.set_ylim(-0.02, 1.02)
+    ax.xaxis.get_major_locator().set_params(integer=True)
+    ax.grid(alpha=0.3)
+    ax.legend()
+    buffer = io.BytesIO()
+    fig.savefig(buffer, format="png", dpi=120)
+    atomic_write_bytes(path, buffer.getvalue())
+
+
+def _finish_hook(run_dir: Path, game_name: str, exp: Any, best: ga.Genes, seed: int) -> list[str]:
+    """``training.commands.finish_tune`` (video and plots of the best member) when it exists."""
+    if importlib.util.find_spec("training.commands") is None:
+        return []
+    hook = getattr(importlib.import_module("training.commands"), "finish_tune", None)
+    if hook is None:
+        return []
+    written = hook(run_dir, game_name, exp, best, seed)
+    return [str(f) for f in written] if isinstance(written, (list, tuple)) else []
+
+
+def format_summary(summary: dict[str, Any], run_dir: Path, files: list[str] | None = None) -> str:
+    """The one-screen end-of-run summary."""
+    lines = [
+        f"GA on {summary['game']}: {summary['iterations']} iterations x {summary['population']} "
+        f"members, seed {summary['seed']}",
+        f"best fitness: {summary['best_fitness']:.4f} (member {summary['best_id']}, "
+        f"mean of {summary['best_evals']} training(s))",
+        "best genes:",
+        *(f"  {name:<14} {value:.6g}" for name, value in summary["best"].items()),
+        f"wall time: {summary['wall_seconds']:.1f} s",
+        *(f"wrote: {f}" for f in files or []),
+        f"run folder: {run_dir}",
+    ]
+    return "\n".join(lines)
+
+
+__all__ = ["format_summary", "run_tune", "tune_command"]
