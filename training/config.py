@@ -31,11 +31,15 @@ class GAConfig:
 
     population: int = setting(8, "members per iteration", lo=4)
     iterations: int = setting(4, "GA iterations", lo=1)
-    mutation_rate: float = setting(0.05, "probability that a child gets one gene replaced", lo=0.0, hi=1.0)
+    mutation_rate: float = setting(
+        0.05, "probability that a child gets one gene replaced", lo=0.0, hi=1.0
+    )
     crossover_rate: float = setting(0.75, "probability that two parents blend", lo=0.0, hi=1.0)
     elites: int = setting(1, "best members carried into the next iteration", lo=0)
     seed_extremes: bool = setting(False, "seed the initial population with genes at 0 and 1")
-    seed_members: tuple[dict[str, float], ...] = setting((), "explicit members in the initial population")
+    seed_members: tuple[dict[str, float], ...] = setting(
+        (), "explicit members in the initial population"
+    )
     members_per_batch: int = setting(4, "members trained together in one batched training", lo=1)
     genes: dict[str, tuple[float, float]] = setting({}, "gene name -> [lo, hi] range")
 

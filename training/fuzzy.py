@@ -46,9 +46,9 @@ class FuzzyGrid:
         upper_weight = t - lower  # membership of the upper MF, in [0, 1]
         base = (lower * self.strides).sum(axis=-1, keepdims=True)
         index = base + self._offsets
-        strength = np.where(self._bits, upper_weight[..., None, :], 1.0 - upper_weight[..., None, :]).prod(
-            axis=-1
-        )
+        strength = np.where(
+            self._bits, upper_weight[..., None, :], 1.0 - upper_weight[..., None, :]
+        ).prod(axis=-1)
         return index, strength
 
 

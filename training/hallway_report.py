@@ -7,11 +7,11 @@ from pathlib import Path
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
 
-from altruism_mj.games.hallway import AGENTS  # noqa: E402
-from altruism_mj.scene import AGENT_COLORS  # noqa: E402
+from altruism_mj.games.hallway import AGENTS
+from altruism_mj.scene import AGENT_COLORS
 
 
 def plot_test_game(exp, rollout, test: int, out_dir: Path, run: int = 0) -> list[str]:
@@ -30,7 +30,9 @@ def plot_test_game(exp, rollout, test: int, out_dir: Path, run: int = 0) -> list
         for a, agent in enumerate(AGENTS):
             ax.plot(t, values[:, a], color=AGENT_COLORS[a][:3], label=agent, linewidth=2)
         if name == "position":
-            ax.axhline(exp.game.hall_length, color="red", linestyle="--", linewidth=1, label="finish line")
+            ax.axhline(
+                exp.game.hall_length, color="red", linestyle="--", linewidth=1, label="finish line"
+            )
         ax.set_xlabel("time (s)")
         ax.set_ylabel(label)
         ax.set_title(f"Hallway test game {test} ({outcome})")
@@ -51,7 +53,12 @@ def plot_training_curve(together: np.ndarray, out_path: Path, window: int = 100)
     kernel = np.ones(window) / window
     for r, row in enumerate(together.astype(float)):
         smooth = np.convolve(row, kernel, mode="valid")
-        ax.plot(np.arange(window, len(row) + 1), smooth, linewidth=1, label=f"run {r}" if r < 8 else None)
+        ax.plot(
+            np.arange(window, len(row) + 1),
+            smooth,
+            linewidth=1,
+            label=f"run {r}" if r < 8 else None,
+        )
     ax.set_xlabel("training episode")
     ax.set_ylabel(f"finished together (moving mean over {window})")
     ax.set_ylim(-0.02, 1.02)

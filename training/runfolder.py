@@ -22,7 +22,6 @@ import numpy as np
 
 from altruism_mj.errors import RunFolderError
 
-
 _UMASK = os.umask(0)
 os.umask(_UMASK)
 
@@ -47,7 +46,9 @@ def atomic_write_text(path: Path, text: str) -> None:
 
 
 def write_json(path: Path, data: Any) -> None:
-    atomic_write_text(path, json.dumps(data, indent=2, sort_keys=False, default=_json_default) + "\n")
+    atomic_write_text(
+        path, json.dumps(data, indent=2, sort_keys=False, default=_json_default) + "\n"
+    )
 
 
 def _json_default(obj: Any) -> Any:
@@ -149,7 +150,7 @@ def environment_info(seed: int | None = None) -> dict[str, Any]:
 
 
 def new_run_dir(out: str | Path | None, command: str, game: str) -> Path:
-    """The run folder: ``out`` if given (must be empty or absent), else runs/<command>-<game>-<time>."""
+    """``out`` if given (it must be empty or absent), else runs/<command>-<game>-<time>."""
     if out is None:
         stamp = time.strftime("%Y%m%d-%H%M%S")
         path = Path("runs") / f"{command}-{game}-{stamp}"
@@ -160,7 +161,9 @@ def new_run_dir(out: str | Path | None, command: str, game: str) -> Path:
     else:
         path = Path(out)
         if path.exists() and any(path.iterdir()):
-            raise RunFolderError(f"output folder is not empty: {path} (use --resume to continue a run)")
+            raise RunFolderError(
+                f"output folder is not empty: {path} (use --resume to continue a run)"
+            )
     path.mkdir(parents=True, exist_ok=True)
     return path
 
