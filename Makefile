@@ -25,6 +25,8 @@ setup: $(STAMP)
 demo: setup
 	rm -rf runs/demo
 	$(BIN)/altruism-mj tune hallway --config configs/hallway/quick.toml --seed $(SEED) --out runs/demo
+	$(BIN)/altruism-mj report runs/demo
+	cp runs/demo/report.md media/hallway/report.md
 
 test: setup lint
 	$(BIN)/python -m pytest -q

@@ -73,9 +73,27 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--width", type=int, default=640)
     p.add_argument("--height", type=int, default=480)
 
-    p = sub.add_parser("report", help="write the paper-style plots of a run folder")
+    p = sub.add_parser(
+        "report", help="write report.md and figures of a train, tune or repeat folder"
+    )
     p.add_argument("run_dir")
     p.add_argument("--test", type=int, default=0, help="test game to plot (default 0)")
+    p.add_argument(
+        "--contrast-w",
+        type=float,
+        default=None,
+        help="repeat folders: also train runs at this w for the actor-weight table "
+        "(default: 1.0, or 0.0 when the study's w is 1)",
+    )
+    p.add_argument(
+        "--contrast-runs", type=int, default=4, help="runs at the contrast w (default 4)"
+    )
+    p.add_argument("--no-contrast", action="store_true", help="skip the contrast training")
+
+    p = sub.add_parser("compare", help="compare two repeat studies: statistics, P(A > B), CIs")
+    p.add_argument("dir_a")
+    p.add_argument("dir_b")
+    p.add_argument("--seed", type=int, default=0, help="bootstrap seed (default 0)")
 
     p = sub.add_parser("tune", help="choose hyperparameters with the genetic algorithm")
     p.add_argument("game")
@@ -83,6 +101,15 @@ def build_parser() -> argparse.ArgumentParser:
     _executor_args(p)
     p.add_argument("--resume", help="continue the run in this folder")
     p.add_argument("--no-video", action="store_true", help="skip the test video at the end")
+    p = sub.add_parser("repeat", help="train one set of genes N times and report robust statistics")
+    p.add_argument("game")
+    source = p.add_mutually_exclusive_group()
+    source.add_argument("--from", dest="from_dir", help="tune folder whose best genes to repeat")
+    source.add_argument("--params", help="genes as name=value,name=value,...")
+    p.add_argument("--runs", type=int, default=None, help="number of runs (default: repeat.runs)")
+    _common(p)
+    _executor_args(p)
+    p.add_argument("--resume", help="continue the run in this folder")
     return parser
 
 
@@ -106,6 +133,14 @@ def main(argv: Sequence[str] | None = None) -> int:
             from training.commands import report_command
 
             return report_command(args)
+        if args.command == "compare":
+            from training.repeat import compare_command
+
+            return compare_command(args)
+        if args.command == "repeat":
+            from training.repeat import repeat_command
+
+            return repeat_command(args)
         if args.command == "tune":
             from training.tune import tune_command
 

@@ -210,14 +210,17 @@ def report_run(path: Path, game: GameLearning, exp: Any, test: int, run: int) ->
 
 
 def report_command(args: argparse.Namespace) -> int:
+    from training.report import folder_kind, write_report
+
     path = require_run_dir(args.run_dir)
-    if (path / "history.jsonl").exists() and (path / "best").is_dir():
-        path = path / "best"  # a tune folder: report on its best member's training
-    path, game, exp, _ = load_run(path)
-    actor = load_arrays(path / "weights.npz")["actor"]
-    run = _best_run(path, None, actor.shape[0])
-    for file in report_run(path, game, exp, args.test, run):
-        print(f"wrote {file}")
+    contrast = None
+    if folder_kind(path) == "repeat" and not args.no_contrast:
+        w = float(read_json(path / "config.json")["genes"]["w"])
+        contrast = args.contrast_w if args.contrast_w is not None else (0.0 if w == 1.0 else 1.0)
+    report = write_report(
+        path, test=args.test, contrast_w=contrast, contrast_runs=args.contrast_runs
+    )
+    print(f"wrote {report}")
     return 0
 
 

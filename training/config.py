@@ -44,6 +44,17 @@ class GAConfig:
     genes: dict[str, tuple[float, float]] = setting({}, "gene name -> [lo, hi] range")
 
 
+@dataclass(frozen=True)
+class RepeatConfig:
+    """The repeatability study (SPEC 4): N independent trainings of one set of genes."""
+
+    runs: int = setting(20, "independent runs (seeds); the reference uses 200", lo=1)
+    runs_per_batch: int = setting(10, "runs trained together in one batched training", lo=1)
+    expected_minutes: float = setting(
+        10.0, "wall time the study should take on a 2-core machine (documented, and tested)", lo=0.0
+    )
+
+
 def load_experiment(cls: type[T], path: str | Path | None, overrides: list[str] | None = None) -> T:
     """Read an experiment from TOML (or defaults when ``path`` is None) plus ``--set`` overrides."""
     data: dict[str, Any] = read_toml(path) if path is not None else {}

@@ -79,6 +79,7 @@ class RunResult:
     passed: list[bool]
     batch_seconds: float  # wall time of the whole batch this run was trained in, with its tests
     env_steps: int  # physics steps of this run's training
+    actor: np.ndarray | None = None  # the trained actor weights, when asked for
 
 
 def train_and_test(
@@ -86,6 +87,7 @@ def train_and_test(
     exp: Any,
     genes: Sequence[dict[str, float]],
     seeds: Sequence[np.random.SeedSequence],
+    keep_weights: bool = False,
 ) -> list[RunResult]:
     """Train the runs as one batch, then run the test games; the unit of work of executors."""
     game = get_game(game_name)
@@ -103,6 +105,7 @@ def train_and_test(
             passed=[bool(p) for p in rollout.passed[i]],
             batch_seconds=seconds,
             env_steps=int(per_run_steps[i]),
+            actor=trained.actor[i] if keep_weights else None,
         )
         for i, g in enumerate(genes)
     ]

@@ -17,7 +17,7 @@ import numpy as np
 from altruism_mj.config import setting
 from altruism_mj.games.hallway import AGENTS, HallwayBatch, HallwayConfig, play
 from altruism_mj.testsets import HALLWAY_VERSION, hallway_tests
-from training.config import GAConfig, TrainConfig
+from training.config import GAConfig, RepeatConfig, TrainConfig
 from training.facl import FACL
 from training.fuzzy import FuzzyGrid
 
@@ -64,6 +64,7 @@ class HallwayExperiment:
     hyper: HallwayHyper = field(default_factory=HallwayHyper)
     train: TrainConfig = field(default_factory=TrainConfig)
     ga: GAConfig = field(default_factory=lambda: GAConfig(genes={g: (0.0, 1.0) for g in GENES}))
+    repeat: RepeatConfig = field(default_factory=RepeatConfig)
     test_version: int = setting(HALLWAY_VERSION, "version of the fixed test set", lo=1)
 
 

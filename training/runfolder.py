@@ -175,3 +175,19 @@ def require_run_dir(path: str | Path, needed: str = "config.json") -> Path:
     if not (path / needed).is_file():
         raise RunFolderError(f"not a run folder (no {needed}): {path}")
     return path
+
+
+def first_difference(saved: Any, given: Any, prefix: str = "") -> str | None:
+    """The first key where two resolved configs differ, as a sentence, or None."""
+    if isinstance(saved, dict) and isinstance(given, dict):
+        for key in sorted(set(saved) | set(given)):
+            name = f"{prefix}{key}"
+            if key not in saved or key not in given:
+                return f"'{name}' is only in the {'given config' if key in given else 'folder'}"
+            found = first_difference(saved[key], given[key], f"{name}.")
+            if found is not None:
+                return found
+        return None
+    if saved != given:
+        return f"'{prefix.rstrip('.')}' is {saved!r} in the folder, {given!r} given"
+    return None

@@ -45,6 +45,7 @@ from training.runfolder import (
     append_jsonl,
     atomic_write_bytes,
     environment_info,
+    first_difference,
     new_run_dir,
     read_json,
     read_jsonl,
@@ -256,24 +257,9 @@ def _check_same(run_dir: Path, config: dict[str, Any]) -> None:
             raise RunFolderError(
                 f"{run_dir}: run folder has {key} {saved.get(key)!r}, not {wanted[key]!r}"
             )
-    difference = _first_difference(saved.get("experiment"), wanted["experiment"])
+    difference = first_difference(saved.get("experiment"), wanted["experiment"])
     if difference is not None:
         raise RunFolderError(f"{run_dir}: config does not match the run folder's ({difference})")
-
-
-def _first_difference(saved: Any, given: Any, prefix: str = "") -> str | None:
-    if isinstance(saved, dict) and isinstance(given, dict):
-        for key in sorted(set(saved) | set(given)):
-            name = f"{prefix}{key}"
-            if key not in saved or key not in given:
-                return f"'{name}' is only in the {'given config' if key in given else 'folder'}"
-            found = _first_difference(saved[key], given[key], f"{name}.")
-            if found is not None:
-                return found
-        return None
-    if saved != given:
-        return f"'{prefix.rstrip('.')}' is {saved!r} in the folder, {given!r} given"
-    return None
 
 
 def _resumed_config(
@@ -296,7 +282,7 @@ def _resumed_config(
         else:
             data = apply_overrides(saved["experiment"], args.overrides)
             given = from_mapping(experiment, data, f"{path} (with --set)")
-        difference = _first_difference(saved["experiment"], json.loads(json.dumps(to_dict(given))))
+        difference = first_difference(saved["experiment"], json.loads(json.dumps(to_dict(given))))
         if difference is not None:
             raise RunFolderError(
                 f"{run_dir}: config does not match the run folder's ({difference})"
