@@ -154,7 +154,8 @@ def from_mapping(
         try:
             validate()
         except ValueError as exc:
-            raise ConfigError(f"{source}: {exc}") from None
+            section = f"[{prefix.rstrip('.')}] " if prefix else ""
+            raise ConfigError(f"{source}: {section}{exc}") from None
     return obj
 
 

@@ -150,6 +150,17 @@ def main(argv: Sequence[str] | None = None) -> int:
             raise
         print(f"altruism-mj {args.command}: error: {exc}", file=sys.stderr)
         return 2
+    except Exception as exc:
+        from training.executors import TaskFailed
+
+        if args.debug or not isinstance(exc, TaskFailed):
+            raise
+        cause = f" ({type(exc.__cause__).__name__}: {exc.__cause__})" if exc.__cause__ else ""
+        print(f"altruism-mj {args.command}: failed: {exc}{cause}", file=sys.stderr)
+        print(
+            "  the run folder keeps everything finished before; --resume continues", file=sys.stderr
+        )
+        return 1
     except KeyboardInterrupt:
         print(
             f"altruism-mj {args.command}: interrupted; the run folder holds what was finished",

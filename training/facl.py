@@ -13,6 +13,23 @@ import numpy as np
 from training.fuzzy import FuzzyGrid
 
 
+class TrainingDiverged(ArithmeticError):
+    """NaN or Inf reached a TD error: the training is stopped, never scored."""
+
+
+def check_finite(values: np.ndarray, step: int, describe, what: str) -> None:
+    """Raise :class:`TrainingDiverged` naming the learners whose ``values`` are not finite.
+
+    Checking the action (before MuJoCo sees it: MuJoCo would reset the simulation and hide the
+    fault) and the TD error catches a NaN or Inf in states, rewards and both weight tables,
+    since each of them flows into one of the two within the step.
+    """
+    bad = ~np.isfinite(values)
+    if bad.any():
+        learners = np.flatnonzero(bad)
+        raise TrainingDiverged(f"{describe(learners)}: non-finite {what} at control step {step}")
+
+
 class FACL:
     """n_learners independent fuzzy actor-critics sharing one rule grid."""
 

@@ -18,7 +18,7 @@ from altruism_mj.config import setting
 from altruism_mj.games.hallway import AGENTS, HallwayBatch, HallwayConfig, play
 from altruism_mj.testsets import HALLWAY_VERSION, hallway_tests
 from training.config import GAConfig, RepeatConfig, TrainConfig
-from training.facl import FACL
+from training.facl import FACL, check_finite
 from training.fuzzy import FuzzyGrid
 
 GENES = ("gamma_sharon", "gamma_diana", "w", "sigma")
@@ -135,6 +135,13 @@ def train(
     env.reset(all_runs, starts[:, 0])
     flat, strength = _fire(grid, facl, env)
     env_steps = 0
+    control_step = 0
+
+    def describe(learners: np.ndarray) -> str:
+        runs_hit = sorted({int(i) // 2 for i in learners})
+        return "; ".join(
+            f"run {r} (genes {dict(genes[r])}, episode {episode[r]})" for r in runs_hit
+        )
 
     while active.any():
         if noise_pos == NOISE_BLOCK:
@@ -144,15 +151,18 @@ def train(
         u = facl.actor_output(flat, strength)
         u_taken = facl.explore(u, noise[:, noise_pos].ravel())
         noise_pos += 1
+        check_finite(u_taken, control_step, describe, "action")  # before MuJoCo sees it
         ids = all_runs[active]
         step = env.step(u_taken.reshape(runs, 2), ids)
         env_steps += len(ids) * env.sim.substeps
         flat_next, strength_next = _fire(grid, facl, env)
         terminal = np.repeat(step.terminated, 2)
         value_next = np.where(terminal, 0.0, facl.value(flat_next, strength_next))
-        facl.update(
+        delta = facl.update(
             flat, strength, step.reward.ravel(), value_next, u_taken - u, np.repeat(active, 2)
         )
+        check_finite(delta, control_step, describe, "TD error")
+        control_step += 1
 
         done = step.terminated | step.truncated
         if done.any():

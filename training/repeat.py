@@ -24,6 +24,7 @@ from training.config import RepeatConfig, load_experiment
 from training.executors import Executor, make_executor
 from training.games import GameLearning, get_game, train_and_test
 from training.runfolder import (
+    RunLock,
     append_jsonl,
     environment_info,
     first_difference,
@@ -233,7 +234,7 @@ def repeat_command(args: argparse.Namespace) -> int:
         info = environment_info(seed)
         info["seed_tree"] = {"training of run r": "SeedSequence(root, spawn_key=(r,))"}
         write_json(run_dir / "environment.json", info)
-    with make_executor(args.executor, args.workers, args.address) as executor:
+    with RunLock(run_dir), make_executor(args.executor, args.workers, args.address) as executor:
         summary = run_repeat(game, exp, genes, seed, run_dir, executor)
     ci = summary["iqm_ci95"]
     print(

@@ -160,7 +160,7 @@ def new_run_dir(out: str | Path | None, command: str, game: str) -> Path:
             suffix += 1
     else:
         path = Path(out)
-        if path.exists() and any(path.iterdir()):
+        if path.exists() and any(p.name != ".lock" for p in path.iterdir()):
             raise RunFolderError(
                 f"output folder is not empty: {path} (use --resume to continue a run)"
             )
@@ -191,3 +191,44 @@ def first_difference(saved: Any, given: Any, prefix: str = "") -> str | None:
     if saved != given:
         return f"'{prefix.rstrip('.')}' is {saved!r} in the folder, {given!r} given"
     return None
+
+
+class RunLock:
+    """An exclusive lock on a run folder, so that two processes never write the same one.
+
+    ``flock`` on ``DIR/.lock``: the kernel drops it when the holder exits, even on SIGKILL, so a
+    killed run never leaves a stale lock behind.
+    """
+
+    def __init__(self, run_dir: Path):
+        self.path = Path(run_dir) / ".lock"
+        self._handle: Any = None
+
+    def __enter__(self) -> RunLock:
+        import fcntl
+
+        handle = self.path.open("a+")
+        try:
+            fcntl.flock(handle.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            handle.seek(0)
+            holder = handle.read().strip() or "unknown"
+            handle.close()
+            raise RunFolderError(
+                f"run folder {self.path.parent} is in use by another process (pid {holder}); "
+                "wait for it to finish or stop it first"
+            ) from None
+        handle.seek(0)
+        handle.truncate()
+        handle.write(str(os.getpid()))
+        handle.flush()
+        self._handle = handle
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        import fcntl
+
+        if self._handle is not None:
+            fcntl.flock(self._handle.fileno(), fcntl.LOCK_UN)
+            self._handle.close()
+            self._handle = None

@@ -42,6 +42,7 @@ from training.config import load_experiment
 from training.executors import Executor, make_executor
 from training.games import get_game, train_and_test
 from training.runfolder import (
+    RunLock,
     append_jsonl,
     atomic_write_bytes,
     environment_info,
@@ -78,9 +79,10 @@ def tune_command(args: argparse.Namespace) -> int:
     with make_executor(args.executor, args.workers, args.address) as executor:
         if not args.resume:
             run_dir = new_run_dir(args.out, COMMAND, game.name)
-        summary = run_tune(
-            game.name, exp, seed, run_dir, executor, progress=True, resume=bool(args.resume)
-        )
+        with RunLock(run_dir):
+            summary = run_tune(
+                game.name, exp, seed, run_dir, executor, progress=True, resume=bool(args.resume)
+            )
     files: list[str] = []
     if not args.no_video:
         files = _finish_hook(run_dir, game.name, exp, summary["best"], seed)

@@ -1,0 +1,94 @@
+"""Faults: diverging training, concurrent writers, and the config parser on arbitrary input."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from altruism_mj.config import apply_overrides, from_mapping
+from altruism_mj.errors import ConfigError, RunFolderError
+from tests.conftest import run_cli
+from training.config import load_experiment
+from training.facl import TrainingDiverged
+from training.hallway import HallwayExperiment, train
+from training.runfolder import RunLock
+
+
+def test_non_finite_values_stop_training_naming_the_run_and_step():
+    exp = load_experiment(HallwayExperiment, None, ["train.episodes=5"])
+    good = {"gamma_sharon": 0.9, "gamma_diana": 0.9, "w": 0.5, "sigma": 0.5}
+    bad = dict(good, sigma=float("nan"))
+    with pytest.raises(TrainingDiverged, match=r"run 1 \(genes .*'sigma': nan.*control step 0"):
+        train(exp, [good, bad], np.random.SeedSequence(0).spawn(2))
+
+
+def test_second_writer_is_refused_with_a_clear_message(tmp_path):
+    folder = tmp_path / "run"
+    folder.mkdir()
+    with RunLock(folder), pytest.raises(RunFolderError, match="in use by another process"):
+        with RunLock(folder):
+            pass
+    with RunLock(folder):  # released after use
+        pass
+
+
+def test_cli_refuses_a_folder_held_by_another_process(tmp_path):
+    out = tmp_path / "tune"
+    args = ["--set", "train.episodes=5", "--set", "ga.population=4", "--set", "ga.iterations=1"]
+    first = run_cli(
+        "tune", "hallway", *args, "--executor", "serial", "--no-video", "--out", str(out)
+    )
+    assert first.returncode == 0, first.stderr
+    (out / "summary.json").unlink()  # pretend it is unfinished
+    with RunLock(out):
+        result = run_cli("tune", "hallway", "--resume", str(out), "--executor", "serial")
+    assert result.returncode == 2
+    assert "in use by another process" in result.stderr
+
+
+KEYS = st.sampled_from(
+    [
+        "game.timestep",
+        "game.bogus",
+        "hyper.w",
+        "hyper.sigma",
+        "train.episodes",
+        "ga.population",
+        "learner.mfs",
+        "learner.position_range",
+        "test_version",
+        "nope.x",
+    ]
+)
+VALUES = st.one_of(
+    st.integers(-10, 10_000),
+    st.floats(allow_nan=True, allow_infinity=True),
+    st.text(max_size=5),
+    st.booleans(),
+    st.lists(st.floats(-5, 5), max_size=3),
+)
+
+
+@settings(max_examples=300, deadline=None)
+@given(key=KEYS, value=VALUES)
+def test_property_config_parser_accepts_or_names_the_key(key, value):
+    data = apply_overrides({}, [])
+    node = data
+    *parents, leaf = key.split(".")
+    for p in parents:
+        node = node.setdefault(p, {})
+    node[leaf] = value
+    try:
+        exp = from_mapping(HallwayExperiment, data, "prop.toml")
+    except ConfigError as exc:
+        message = str(exc)
+        assert message.startswith("prop.toml: ") and "\n" not in message
+        parts = key.split(".")
+        named = [f"'{'.'.join(parts[:i])}" for i in range(1, len(parts) + 1)]
+        assert any(n in message for n in named) or f"[{parts[0]}]" in message, message
+    else:
+        section = getattr(exp, parents[0]) if parents else exp
+        stored = getattr(section, leaf)
+        assert stored == (tuple(value) if isinstance(value, list) else value)
