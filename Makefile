@@ -24,9 +24,9 @@ setup: $(STAMP)
 
 demo: setup
 	rm -rf runs/demo
-	$(BIN)/altruism-mj tune hallway --config configs/hallway/quick.toml --seed $(SEED) --out runs/demo
+	$(BIN)/altruism-mj tune hallway --config configs/hallway/quick.toml --seed $(SEED) --out runs/demo --media media
 	$(BIN)/altruism-mj report runs/demo
-	cp runs/demo/report.md media/hallway/report.md
+	sed "s#(best/#(#g" runs/demo/report.md > media/hallway/report.md  # the media copy is flat
 
 test: setup lint
 	$(BIN)/python -m pytest -q

@@ -101,6 +101,7 @@ def build_parser() -> argparse.ArgumentParser:
     _executor_args(p)
     p.add_argument("--resume", help="continue the run in this folder")
     p.add_argument("--no-video", action="store_true", help="skip the test video at the end")
+    p.add_argument("--media", help="also copy the final figures and video to MEDIA/<game>/")
     p = sub.add_parser("repeat", help="train one set of genes N times and report robust statistics")
     p.add_argument("game")
     source = p.add_mutually_exclusive_group()

@@ -225,11 +225,17 @@ def report_command(args: argparse.Namespace) -> int:
 
 
 def finish_tune(
-    run_dir: Path, game_name: str, exp: Any, best_genes: dict[str, float], seed: int
+    run_dir: Path,
+    game_name: str,
+    exp: Any,
+    best_genes: dict[str, float],
+    seed: int,
+    media: Path | None = None,
 ) -> list[str]:
     """After a GA: train the best genes once more, plot its test game and render a video.
 
-    Everything lands in ``run_dir/best`` and is copied to ``media/``.
+    Everything lands in ``run_dir/best``; with ``media`` the figures and the video are also
+    copied to ``media/<game>/`` (the demo uses the repository's curated ``media/``).
     """
     game = get_game(game_name)
     best_dir = run_dir / "best"
@@ -248,9 +254,10 @@ def finish_tune(
         game, one_run, actor[0], test, best_dir / f"test_{test}.mp4", "angled", 30, (640, 480)
     )
     written.append(str(video))
-    media = Path("media") / f"{game_name}"
-    media.mkdir(parents=True, exist_ok=True)
-    for file in [*written, str(run_dir / "fitness.png")]:
-        if Path(file).exists():
-            shutil.copy2(file, media / Path(file).name)
+    if media is not None:
+        target = Path(media) / game_name
+        target.mkdir(parents=True, exist_ok=True)
+        for file in [*written, str(run_dir / "fitness.png")]:
+            if Path(file).exists():
+                shutil.copy2(file, target / Path(file).name)
     return written

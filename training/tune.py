@@ -23,8 +23,6 @@ tree makes identical. Elites are re-trained every iteration (see :mod:`training.
 from __future__ import annotations
 
 import argparse
-import importlib
-import importlib.util
 import io
 import json
 import time
@@ -85,7 +83,10 @@ def tune_command(args: argparse.Namespace) -> int:
             )
     files: list[str] = []
     if not args.no_video:
-        files = _finish_hook(run_dir, game.name, exp, summary["best"], seed)
+        from training.commands import finish_tune
+
+        media = Path(args.media) if getattr(args, "media", None) else None
+        files = [str(f) for f in finish_tune(run_dir, game.name, exp, summary["best"], seed, media)]
     print(format_summary(summary, run_dir, files))
     return 0
 
@@ -353,17 +354,6 @@ def _plot(records: list[dict[str, Any]], path: Path) -> None:
     buffer = io.BytesIO()
     fig.savefig(buffer, format="png", dpi=120)
     atomic_write_bytes(path, buffer.getvalue())
-
-
-def _finish_hook(run_dir: Path, game_name: str, exp: Any, best: ga.Genes, seed: int) -> list[str]:
-    """``training.commands.finish_tune`` (video and plots of the best member) when it exists."""
-    if importlib.util.find_spec("training.commands") is None:
-        return []
-    hook = getattr(importlib.import_module("training.commands"), "finish_tune", None)
-    if hook is None:
-        return []
-    written = hook(run_dir, game_name, exp, best, seed)
-    return [str(f) for f in written] if isinstance(written, (list, tuple)) else []
 
 
 def format_summary(summary: dict[str, Any], run_dir: Path, files: list[str] | None = None) -> str:
