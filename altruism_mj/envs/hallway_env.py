@@ -1,0 +1,146 @@
+"""The Continuous Hallway as a PettingZoo ``ParallelEnv`` (``hallway-v0``)."""
+
+from __future__ import annotations
+
+from typing import Any, ClassVar
+
+import numpy as np
+from gymnasium import spaces
+from pettingzoo import ParallelEnv
+
+from altruism_mj.config import from_mapping
+from altruism_mj.games.hallway import AGENTS, REWARD_TERMS, HallwayBatch, HallwayConfig
+from altruism_mj.testsets import hallway_tests
+
+
+class HallwayEnv(ParallelEnv):
+    """Continuous Hallway, version 0.
+
+    **Agents**: ``sharon``, ``diana``: 1 kg sliders on a 15 m hall (a = F/m − 0.1 v).
+
+    **Observation** (per agent, ``Box(4,)`` float64): own x (m), own velocity (m/s), partner x
+    minus own x (m), partner velocity (m/s).
+
+    **Action** (per agent, ``Box(-3, 3, (1,))``): the force in N, held for ``control_period``
+    (default 0.1 s; the physics steps at ``timestep``, default 0.01 s).
+
+    **Rewards**: per control step ``progress`` = w·(decrease of own distance to the line) and
+    ``proximity`` = (1 − w)·0.01·exp(−(d/0.1)²); at the end ``finish_together`` = +15 to both
+    when the gap is ≤ 0.3 m as the first agent crosses, else ``finish_alone`` = +3 to each
+    agent that crossed. ``infos[agent]`` holds every term; they sum exactly to the reward.
+
+    **Episode end**: terminated when the first agent crosses x = 15 (both agents leave);
+    truncated after ``max_episode_seconds`` (80 s). ``infos[agent]["together"]`` tells the
+    outcome.
+
+    **Arguments**: any :class:`~altruism_mj.games.hallway.HallwayConfig` field (``timestep``,
+    ``control_period``, ``max_episode_seconds``, ``start_range``, ``robot`` ...), ``w``
+    (default 0.5), ``render_mode`` (``"rgb_array"`` or None), ``camera`` ("angled" or "top"),
+    ``width``/``height`` of frames.
+
+    **Reset options**: ``{"starts": (x_sharon, x_diana)}`` or ``{"test": k}`` for test game k
+    of the fixed test set; otherwise random starts drawn from the seed.
+
+    **State**: ``state()`` is (x_sharon, x_diana, v_sharon, v_diana).
+
+    **Versions**: v0 — first release.
+    """
+
+    metadata: ClassVar[dict[str, Any]] = {
+        "name": "hallway_v0",
+        "render_modes": ["rgb_array"],
+        "render_fps": 30,
+    }
+
+    def __init__(
+        self,
+        render_mode: str | None = None,
+        w: float = 0.5,
+        camera: str = "angled",
+        width: int = 640,
+        height: int = 480,
+        **config: Any,
+    ):
+        if render_mode not in (None, "rgb_array"):
+            raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
+        self.config = from_mapping(HallwayConfig, config, "hallway-v0 arguments")
+        self.render_mode = render_mode
+        self.possible_agents = list(AGENTS)
+        self.agents: list[str] = []
+        self._batch = HallwayBatch(1, self.config, nthread=1)
+        self._batch.w[:] = w
+        self._rng = np.random.default_rng()
+        self._camera, self._size = camera, (width, height)
+        self._renderer: Any = None
+        limit = float(self._batch.sim.model.actuator_ctrlrange[0, 1])
+        self._action_space = spaces.Box(-limit, limit, shape=(1,), dtype=np.float64)
+        self._observation_space = spaces.Box(-np.inf, np.inf, shape=(4,), dtype=np.float64)
+        self.state_space = spaces.Box(-np.inf, np.inf, shape=(4,), dtype=np.float64)
+
+    def observation_space(self, agent: str) -> spaces.Box:
+        return self._observation_space
+
+    def action_space(self, agent: str) -> spaces.Box:
+        return self._action_space
+
+    def _observations(self) -> dict[str, np.ndarray]:
+        obs = self._batch.observations()[0]
+        return {a: obs[i].copy() for i, a in enumerate(AGENTS)}
+
+    def reset(self, seed: int | None = None, options: dict[str, Any] | None = None):
+        if seed is not None:
+            self._rng = np.random.default_rng(seed)
+        options = options or {}
+        if "starts" in options:
+            starts = np.asarray(options["starts"], dtype=np.float64).reshape(1, 2)
+        elif "test" in options:
+            starts = hallway_tests()[int(options["test"])].reshape(1, 2)
+        else:
+            starts = self._batch.sample_starts(self._rng, 1)
+        self._batch.reset(np.array([0]), starts)
+        self.agents = list(AGENTS)
+        return self._observations(), {a: {} for a in AGENTS}
+
+    def step(self, actions: dict[str, Any]):
+        if not self.agents:
+            raise RuntimeError("step() called on a finished episode; call reset() first")
+        force = np.array([[float(np.asarray(actions[a]).reshape(-1)[0]) for a in AGENTS]])
+        result = self._batch.step(force)
+        observations = self._observations()
+        rewards = {a: float(result.reward[0, i]) for i, a in enumerate(AGENTS)}
+        terminated, truncated = bool(result.terminated[0]), bool(result.truncated[0])
+        infos = {
+            a: {
+                **{t: float(result.terms[t][0, i]) for t in REWARD_TERMS},
+                "together": bool(result.together[0]),
+            }
+            for i, a in enumerate(AGENTS)
+        }
+        terminations = {a: terminated for a in AGENTS}
+        truncations = {a: truncated for a in AGENTS}
+        if terminated or truncated:
+            self.agents = []
+        return observations, rewards, terminations, truncations, infos
+
+    def state(self) -> np.ndarray:
+        return self._batch.state()[0].copy()
+
+    def render(self) -> np.ndarray | None:
+        if self.render_mode is None:
+            return None
+        import mujoco
+
+        model = self._batch.sim.model
+        if self._renderer is None:
+            width = min(self._size[0], model.vis.global_.offwidth)
+            height = min(self._size[1], model.vis.global_.offheight)
+            self._renderer = mujoco.Renderer(model, height=height, width=width)
+        data = self._batch.sim.get_data(0)
+        mujoco.mj_forward(model, data)
+        self._renderer.update_scene(data, camera=self._camera)
+        return self._renderer.render()
+
+    def close(self) -> None:
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None

@@ -1,0 +1,98 @@
+"""PettingZoo API conformance and full-episode checks for every registered environment."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from pettingzoo.test import parallel_api_test
+
+from altruism_mj import envs
+from altruism_mj.errors import ConfigError
+
+NAMES = envs.registered()
+
+
+def rollout(env, seed: int, steps: int = 400):
+    """Actions from a seeded stream; returns every observation, reward and info."""
+    rng = np.random.default_rng(seed)
+    obs, _ = env.reset(seed=seed)
+    trace = [obs]
+    for _ in range(steps):
+        actions = {a: rng.uniform(-1, 3, env.action_space(a).shape) for a in env.agents}
+        obs, rewards, _, _, infos = env.step(actions)
+        trace.append((obs, rewards, infos))
+        if not env.agents:
+            break
+    return trace
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_parallel_api(name):
+    env = envs.make(name)
+    parallel_api_test(env, num_cycles=300)
+    env.close()
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_whole_episodes_are_deterministic_for_a_seed(name):
+    a, b = rollout(envs.make(name), seed=3), rollout(envs.make(name), seed=3)
+    assert len(a) == len(b)
+    for x, y in zip(a[1:], b[1:], strict=True):
+        for agent in x[0]:
+            np.testing.assert_array_equal(x[0][agent], y[0][agent])
+            assert x[1][agent] == y[1][agent]
+    c = rollout(envs.make(name), seed=4)
+    assert any(not np.array_equal(a[0][k], c[0][k]) for k in a[0])  # resets are random
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_reward_terms_in_infos_sum_to_the_reward(name):
+    env = envs.make(name)
+    for obs, rewards, infos in rollout(env, seed=5)[1:]:
+        for agent, reward in rewards.items():
+            terms = [v for k, v in infos[agent].items() if not isinstance(v, bool)]
+            assert sum(terms) == pytest.approx(reward, abs=1e-12)
+            assert np.isfinite(reward)
+        for agent, o in obs.items():
+            assert env.observation_space(agent).contains(o)
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_render_gives_a_non_blank_frame_and_state_has_its_space(name):
+    env = envs.make(name, render_mode="rgb_array", width=160, height=120)
+    env.reset(seed=0)
+    frame = env.render()
+    assert frame.shape == (120, 160, 3) and frame.std() > 5
+    assert env.state_space.shape == env.state().shape
+    env.close()
+
+
+def test_hallway_env_matches_the_batched_core():
+    from altruism_mj.games.hallway import HallwayConfig, play, wait_for_partner
+    from altruism_mj.testsets import hallway_tests
+
+    env = envs.make("hallway-v0")
+    obs, _ = env.reset(options={"test": 4})
+    together = False
+    while env.agents:
+        stacked = np.stack([obs["sharon"], obs["diana"]])[None]
+        force = wait_for_partner(stacked)[0]
+        obs, _, _, _, infos = env.step({"sharon": force[:1], "diana": force[1:]})
+        together = infos["sharon"]["together"]
+    batched = play(HallwayConfig(), hallway_tests()[4:5], wait_for_partner)
+    assert together == bool(batched.together[0]) is True
+
+
+def test_registry_accepts_outside_games_and_names_unknown_ones():
+    from altruism_mj.envs.hallway_env import HallwayEnv
+
+    envs.register("my_hallway", lambda **kw: HallwayEnv(max_episode_seconds=5.0, **kw), version=2)
+    assert "my_hallway-v2" in envs.registered()
+    env = envs.make("my_hallway")
+    assert env.config.max_episode_seconds == 5.0
+    with pytest.raises(ConfigError, match="unknown environment 'chess'"):
+        envs.make("chess")
+    with pytest.raises(ConfigError, match="no version 7"):
+        envs.make("hallway-v7")
+    with pytest.raises(ConfigError, match="unknown key 'bogus'"):
+        envs.make("hallway", bogus=1)
