@@ -13,6 +13,8 @@ if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 os.environ.setdefault("MPLBACKEND", "Agg")
 
+import altruism_mj  # noqa: E402,F401  (chooses the offscreen GL backend before any test imports mujoco)
+
 
 @pytest.fixture
 def tiny_hallway():

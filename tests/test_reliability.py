@@ -27,9 +27,12 @@ def test_non_finite_values_stop_training_naming_the_run_and_step():
 def test_second_writer_is_refused_with_a_clear_message(tmp_path):
     folder = tmp_path / "run"
     folder.mkdir()
-    with RunLock(folder), pytest.raises(RunFolderError, match="in use by another process"):
-        with RunLock(folder):
-            pass
+    with (
+        RunLock(folder),
+        pytest.raises(RunFolderError, match="in use by another process"),
+        RunLock(folder),
+    ):
+        pass
     with RunLock(folder):  # released after use
         pass
 

@@ -68,6 +68,36 @@ def _ensure_builtin() -> None:
                 replay=hallway.replay,
             )
         )
+    if "stag_hunt" not in _REGISTRY:
+        from training import stag_hunt, stag_hunt_report
+
+        register(
+            GameLearning(
+                name="stag_hunt",
+                experiment=stag_hunt.StagHuntExperiment,
+                agents=stag_hunt.AGENTS,
+                genes=stag_hunt.GENES,
+                train=stag_hunt.train,
+                evaluate=stag_hunt.evaluate,
+                report=stag_hunt_report.plot_test_game,
+                replay=stag_hunt.replay,
+            )
+        )
+    if "room" not in _REGISTRY:
+        from training import room, room_report
+
+        register(
+            GameLearning(
+                name="room",
+                experiment=room.RoomExperiment,
+                agents=room.AGENTS,
+                genes=room.GENES,
+                train=room.train,
+                evaluate=room.evaluate,
+                report=room_report.plot_test_game,
+                replay=room.replay,
+            )
+        )
 
 
 @dataclass

@@ -1,0 +1,397 @@
+"""Hierarchical FACL (SPEC 1): frozen low-level heading policies chosen by high-level FACLs.
+
+Three reusable pieces, all batched (no Python loops over environments, agents or rules):
+
+- :class:`SlotFACL`: FACL whose transitions arrive in *slots* (one per environment and agent)
+  mapped onto learners. Several slots may share one learner (the room's single HLP, or several
+  games per run); their updates are summed with ``np.add.at``, all computed from the weights
+  before the call. With one slot per learner this is exactly :class:`training.facl.FACL`.
+- Low-level policies (:func:`train_llp`, :class:`LowLevelPolicies`): input (x, y), output a
+  heading. Each is a FACL trained on the game's own robots to reach one goal, with the shaping
+  reward ``d(t) - d(t+1)`` per control step and ``arrival_reward`` on arrival, gamma 0.9, alpha
+  0.1, beta 0.05 (SPEC). The heading is measured from the bearing of the goal seen from the
+  field centre and limited to +-pi around it, so the only place the heading must jump (a policy
+  that is smooth in x and y cannot wind round its goal) is behind the goal as seen from the
+  field; with the goal on the field's edge that is outside the field. Trained LLPs are cached
+  in ``cache`` under a hash of everything that affects them, and reused.
+- :class:`HighLevelPolicy`: per-slot decision bookkeeping for an HLP. ``decide`` is called
+  every decision period for the slots that decide; the reward a slot collects until its next
+  decision (or the end of its episode) is summed, and the TD step is discounted once per
+  decision: ``delta = sum(r) + gamma V(s_next) - V(s)``, with V(s_next) = 0 at the episode end.
+
+The mover protocol the LLP trainer needs from a game batch: ``n_envs``, ``reset(ids, starts)``,
+``agent_xy() -> (n_envs, n_agents, 2)`` and ``move(heading, moving, ids)``.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Any, Protocol
+
+import numpy as np
+
+from altruism_mj.config import setting
+from training.facl import FACL
+from training.fuzzy import FuzzyGrid
+
+LLP_FORMAT = 1  # bump when the LLP training procedure changes, to invalidate the cache
+
+
+class SlotFACL:
+    """FACL over ``n_learners`` learners, fed by slots that each name their learner."""
+
+    def __init__(
+        self,
+        grid: FuzzyGrid,
+        n_learners: int,
+        *,
+        gamma: np.ndarray,
+        sigma: np.ndarray,
+        alpha: float,
+        beta: float,
+        output_limits: tuple[float, float],
+    ):
+        self.core = FACL(
+            grid,
+            n_learners,
+            gamma=gamma,
+            sigma=sigma,
+            alpha=alpha,
+            beta=beta,
+            output_limits=output_limits,
+        )
+        self.grid = grid
+        self.n_rules = grid.n_rules
+
+    @property
+    def actor(self) -> np.ndarray:
+        return self.core.actor
+
+    @property
+    def critic(self) -> np.ndarray:
+        return self.core.critic
+
+    def fire(self, x: np.ndarray, learner: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Flat indices into the weight tables and strengths, (n_slots, 2^n) each."""
+        index, strength = self.grid.fire(x)
+        return index + (np.asarray(learner) * self.n_rules)[:, None], strength
+
+    def output(self, flat: np.ndarray, strength: np.ndarray) -> np.ndarray:
+        """Greedy output of each slot, clipped to the output limits."""
+        u = (self.core.actor.ravel()[flat] * strength).sum(axis=1)
+        return np.clip(u, *self.core.output_limits)
+
+    def value(self, flat: np.ndarray, strength: np.ndarray) -> np.ndarray:
+        return (self.core.critic.ravel()[flat] * strength).sum(axis=1)
+
+    def explore(self, u: np.ndarray, learner: np.ndarray, noise: np.ndarray) -> np.ndarray:
+        """u' = u + sigma N(0, 1), clipped, with each slot's learner's sigma."""
+        return np.clip(u + self.core.sigma[learner] * noise, *self.core.output_limits)
+
+    def update(
+        self,
+        flat: np.ndarray,
+        strength: np.ndarray,
+        reward: np.ndarray,
+        value_next: np.ndarray,
+        exploration: np.ndarray,
+        learner: np.ndarray,
+    ) -> np.ndarray:
+        """One TD step per slot (value_next already 0 where terminal); returns delta."""
+        delta = reward + self.core.gamma[learner] * value_next - self.value(flat, strength)
+        np.add.at(self.core.critic.ravel(), flat, (self.core.alpha * delta)[:, None] * strength)
+        step = self.core.beta * delta * exploration
+        np.add.at(self.core.actor.ravel(), flat, step[:, None] * strength)
+        return delta
+
+
+# low-level policies ---------------------------------------------------------------------------
+@dataclass(frozen=True)
+class LLPConfig:
+    """How the low-level heading policies are trained (SPEC 1 and 2.2; the rest is assumed)."""
+
+    mfs: int = setting(9, "membership functions per input (x, y): 9 x 9 = 81 rules", lo=2)
+    gamma: float = setting(0.9, "discount per control step (SPEC: 0.9)", lo=0.0, hi=1.0)
+    alpha: float = setting(0.1, "critic learning rate (SPEC: 0.1)", lo=0.0)
+    beta: float = setting(0.05, "actor learning rate (SPEC: 0.05)", lo=0.0)
+    sigma: float = setting(0.5, "exploration noise on the heading, rad", lo=0.0)
+    episodes: int = setting(
+        600, "training games per LLP (every agent of a game is one learning episode)", lo=1
+    )
+    games: int = setting(32, "games played side by side, all updating the one LLP", lo=1)
+    arrival_reward: float = setting(10.0, "terminal reward on arrival (SPEC: 10)")
+    seed: int = setting(12345, "seed of the LLP trainings (LLPs are shared by every run)", lo=0)
+    cache: str = setting(
+        "~/.cache/altruism-mj/llp",
+        "folder of trained LLPs, keyed by a hash of what affects them; '' disables the cache",
+    )
+
+
+class Mover(Protocol):
+    n_envs: int
+
+    def reset(self, ids: np.ndarray, starts: np.ndarray) -> None: ...
+    def agent_xy(self) -> np.ndarray: ...
+    def move(
+        self, heading: np.ndarray, moving: np.ndarray, ids: np.ndarray | None = None
+    ) -> None: ...
+
+
+@dataclass
+class LowLevelPolicies:
+    """Frozen heading policies over one (x, y) grid: actor rows (n_llp, n_rules) and frames."""
+
+    grid: FuzzyGrid
+    actor: np.ndarray  # (n_llp, n_rules)
+    centre: np.ndarray  # (n_llp,) heading of output 0, rad
+    names: tuple[str, ...]
+
+    def heading(self, which: np.ndarray, xy: np.ndarray) -> np.ndarray:
+        """Greedy heading of LLP ``which`` (...,) at positions ``xy`` (..., 2), rad."""
+        shape = np.shape(which)
+        index, strength = self.grid.fire(xy.reshape(-1, 2))
+        rows = np.asarray(which).reshape(-1)
+        u = (self.actor[rows[:, None], index] * strength).sum(axis=1)
+        return (self.centre[rows] + np.clip(u, -np.pi, np.pi)).reshape(shape)
+
+
+def segment_reaches(x0: np.ndarray, x1: np.ndarray, goal: np.ndarray, radius: float) -> np.ndarray:
+    """Whether the straight segments x0 -> x1 (..., 2) pass within ``radius`` of ``goal``."""
+    seg, rel = x1 - x0, goal - x0
+    length2 = np.maximum((seg * seg).sum(-1), 1e-12)
+    along = np.clip((rel * seg).sum(-1) / length2, 0.0, 1.0)
+    gap = rel - along[..., None] * seg
+    return (gap * gap).sum(-1) <= radius * radius
+
+
+def llp_key(settings: LLPConfig, goal: Sequence[float], context: Mapping[str, Any]) -> str:
+    """Cache key: a hash of the LLP settings (but the cache folder), goal and game context."""
+    data = {k: v for k, v in asdict(settings).items() if k != "cache"}
+    payload = {"format": LLP_FORMAT, "llp": data, "goal": [float(g) for g in goal], **context}
+    text = json.dumps(payload, sort_keys=True, default=list)
+    return hashlib.sha256(text.encode()).hexdigest()[:20]
+
+
+def train_llp(
+    settings: LLPConfig,
+    make_mover: Callable[[int], Mover],
+    sample_starts: Callable[[np.random.Generator, int], np.ndarray],
+    goal: Sequence[float],
+    ranges: Sequence[tuple[float, float]],
+    radius: float,
+    max_steps: int,
+    seed: np.random.SeedSequence,
+) -> tuple[np.ndarray, float]:
+    """Train one LLP to reach ``goal``; returns its actor row (n_rules,) and heading centre.
+
+    ``games`` games run side by side and every agent in them drives with the one LLP (shared
+    learner). An agent's episode ends on arrival (terminal) or at ``max_steps`` (truncated: the
+    last step bootstraps); a game restarts when all its agents are done.
+    """
+    goal = np.asarray(goal, dtype=np.float64)
+    grid = FuzzyGrid(ranges, settings.mfs)
+    centre_xy = np.array([(lo + hi) / 2 for lo, hi in ranges])
+    centre = float(np.arctan2(*(goal - centre_xy)[::-1]))
+    mover = make_mover(settings.games)
+    n = settings.games
+    rng = np.random.default_rng(seed)
+    first = sample_starts(rng, n)
+    k = first.shape[1]
+    learner = np.zeros(n * k, dtype=np.int64)
+    facl = SlotFACL(
+        grid,
+        1,
+        gamma=np.array([settings.gamma]),
+        sigma=np.array([settings.sigma]),
+        alpha=settings.alpha,
+        beta=settings.beta,
+        output_limits=(-np.pi, np.pi),
+    )
+    ids = np.arange(n)
+    mover.reset(ids, first)
+    started = n
+    live = np.ones(n, dtype=bool)  # games still playing an episode
+    moving = np.ones((n, k), dtype=bool)
+    steps = np.zeros(n, dtype=np.int64)
+    xy = mover.agent_xy()
+    while live.any():
+        flat, strength = facl.fire(xy.reshape(-1, 2), learner)
+        u = facl.output(flat, strength)
+        taken = facl.explore(u, learner, rng.standard_normal(n * k))
+        heading = (centre + taken).reshape(n, k)
+        active = np.flatnonzero(live)
+        mover.move(heading, moving, active)
+        xy_next = mover.agent_xy()
+        steps[active] += 1
+        arrived = segment_reaches(xy, xy_next, goal, radius) & moving
+        d0 = np.linalg.norm(xy - goal, axis=-1)
+        d1 = np.linalg.norm(xy_next - goal, axis=-1)
+        reward = d0 - d1 + settings.arrival_reward * arrived
+        flat_next, strength_next = facl.fire(xy_next.reshape(-1, 2), learner)
+        value_next = np.where(arrived.ravel(), 0.0, facl.value(flat_next, strength_next))
+        learning = moving.ravel()
+        facl.update(
+            flat[learning],
+            strength[learning],
+            reward.ravel()[learning],
+            value_next[learning],
+            (taken - u)[learning],
+            learner[learning],
+        )
+        moving &= ~arrived
+        over = live & (~moving.any(axis=1) | (steps >= max_steps))
+        if over.any():
+            done = np.flatnonzero(over)
+            again = done[: max(0, settings.episodes - started)]
+            live[done[len(again) :]] = False
+            moving[done[len(again) :]] = False
+            if len(again):
+                mover.reset(again, sample_starts(rng, len(again)))
+                moving[again] = True
+                steps[again] = 0
+                started += len(again)
+            xy_next = mover.agent_xy()
+        xy = xy_next
+    return facl.actor[0].copy(), centre
+
+
+def load_or_train_llps(
+    settings: LLPConfig,
+    names: Sequence[str],
+    goals: np.ndarray,
+    make_mover: Callable[[int], Mover],
+    sample_starts: Callable[[np.random.Generator, int], np.ndarray],
+    ranges: Sequence[tuple[float, float]],
+    radius: float,
+    max_steps: int,
+    context: Mapping[str, Any],
+) -> LowLevelPolicies:
+    """The LLPs for ``goals`` (n_llp, 2): from the cache when there, else trained and cached.
+
+    ``context`` must hold everything about the game that changes the LLPs (physics, robot,
+    speed, field); it goes into the cache key with the LLP settings and the goal.
+    """
+    grid = FuzzyGrid(ranges, settings.mfs)
+    folder = Path(os.path.expanduser(settings.cache)) if settings.cache else None
+    rows, centres = [], []
+    seeds = np.random.SeedSequence(settings.seed).spawn(len(names))
+    for name, goal, seed in zip(names, goals, seeds, strict=True):  # one per LLP, not per env
+        key = llp_key(settings, goal, {**context, "name": name, "ranges": list(ranges)})
+        path = folder / f"{key}.npz" if folder else None
+        if path is not None and path.is_file():
+            with np.load(path) as saved:
+                rows.append(saved["actor"])
+                centres.append(float(saved["centre"]))
+            continue
+        actor, centre = train_llp(
+            settings, make_mover, sample_starts, goal, ranges, radius, max_steps, seed
+        )
+        rows.append(actor)
+        centres.append(centre)
+        if path is not None:
+            path.parent.mkdir(parents=True, exist_ok=True)
+            tmp = path.with_name(f".{path.stem}.{os.getpid()}.tmp.npz")
+            np.savez(tmp, actor=actor, centre=centre, key=json.dumps({"name": name, **context}))
+            tmp.replace(path)
+    return LowLevelPolicies(grid, np.stack(rows), np.array(centres), tuple(names))
+
+
+def llp_success(
+    llps: LowLevelPolicies,
+    which: int,
+    mover: Mover,
+    starts: np.ndarray,
+    goal: np.ndarray,
+    radius: float,
+    max_steps: int,
+) -> np.ndarray:
+    """Drive greedily from ``starts`` (n_envs, n_agents, 2); (n_envs, n_agents) reached goal."""
+    n, k = starts.shape[:2]
+    mover.reset(np.arange(n), starts)
+    moving = np.ones((n, k), dtype=bool)
+    reached = np.zeros((n, k), dtype=bool)
+    xy = mover.agent_xy()
+    which_all = np.full((n, k), which)
+    for _ in range(max_steps):
+        mover.move(llps.heading(which_all, xy), moving)
+        xy_next = mover.agent_xy()
+        arrived = segment_reaches(xy, xy_next, goal, radius) & moving
+        reached |= arrived
+        moving &= ~arrived
+        xy = xy_next
+        if not moving.any():
+            break
+    return reached
+
+
+# high-level policy ----------------------------------------------------------------------------
+class HighLevelPolicy:
+    """Decision bookkeeping of an HLP: pending transitions, summed rewards, TD per decision."""
+
+    def __init__(self, facl: SlotFACL, learner: np.ndarray):
+        self.facl = facl
+        self.learner = np.asarray(learner, dtype=np.int64)
+        n_slots, n_fired = len(self.learner), facl.grid.n_fired
+        self.flat = np.zeros((n_slots, n_fired), dtype=np.int64)
+        self.strength = np.zeros((n_slots, n_fired))
+        self.exploration = np.zeros(n_slots)
+        self.pending = np.zeros(n_slots, dtype=bool)
+        self.collected = np.zeros(n_slots)
+        self.output = np.zeros(n_slots)  # the output last taken by each slot
+
+    def collect(self, reward: np.ndarray) -> None:
+        """Add this control step's reward (n_slots,) to each slot's current interval."""
+        self.collected += reward
+
+    def decide(self, obs: np.ndarray, deciding: np.ndarray, noise: np.ndarray | None) -> np.ndarray:
+        """New decisions for the slots in ``deciding``; returns every slot's output taken.
+
+        First closes each deciding slot's previous decision with a TD step towards the value of
+        ``obs`` (its new state). ``noise`` (n_slots,) standard normal, or None to act greedily
+        without learning.
+        """
+        slots = np.flatnonzero(deciding)
+        if not len(slots):
+            return self.output
+        learner = self.learner[slots]
+        flat, strength = self.facl.fire(obs[slots], learner)
+        if noise is not None:
+            closing = self.pending[slots]
+            if closing.any():
+                c = slots[closing]
+                self.facl.update(
+                    self.flat[c],
+                    self.strength[c],
+                    self.collected[c],
+                    self.facl.value(flat[closing], strength[closing]),
+                    self.exploration[c],
+                    self.learner[c],
+                )
+        u = self.facl.output(flat, strength)
+        taken = u if noise is None else self.facl.explore(u, learner, noise[slots])
+        self.flat[slots], self.strength[slots] = flat, strength
+        self.exploration[slots] = taken - u
+        self.pending[slots] = noise is not None
+        self.collected[slots] = 0.0
+        self.output[slots] = taken
+        return self.output
+
+    def finish(self, ending: np.ndarray) -> None:
+        """Terminal TD step (V(s') = 0) for the slots in ``ending`` that have a decision open."""
+        slots = np.flatnonzero(ending & self.pending)
+        if len(slots):
+            self.facl.update(
+                self.flat[slots],
+                self.strength[slots],
+                self.collected[slots],
+                np.zeros(len(slots)),
+                self.exploration[slots],
+                self.learner[slots],
+            )
+        self.pending[ending] = False
+        self.collected[ending] = 0.0
