@@ -83,21 +83,6 @@ def _ensure_builtin() -> None:
                 replay=stag_hunt.replay,
             )
         )
-    if "room" not in _REGISTRY:
-        from training import room, room_report
-
-        register(
-            GameLearning(
-                name="room",
-                experiment=room.RoomExperiment,
-                agents=room.AGENTS,
-                genes=room.GENES,
-                train=room.train,
-                evaluate=room.evaluate,
-                report=room_report.plot_test_game,
-                replay=room.replay,
-            )
-        )
 
 
 @dataclass
