@@ -18,7 +18,10 @@ def rollout(env, seed: int, steps: int = 400):
     obs, _ = env.reset(seed=seed)
     trace = [obs]
     for _ in range(steps):
-        actions = {a: rng.uniform(-1, 3, env.action_space(a).shape) for a in env.agents}
+        actions = {
+            a: rng.uniform(-1, 1, env.action_space(a).shape) * env.action_space(a).high
+            for a in env.agents
+        }
         obs, rewards, _, _, infos = env.step(actions)
         trace.append((obs, rewards, infos))
         if not env.agents:
@@ -50,7 +53,7 @@ def test_reward_terms_in_infos_sum_to_the_reward(name):
     env = envs.make(name)
     for obs, rewards, infos in rollout(env, seed=5)[1:]:
         for agent, reward in rewards.items():
-            terms = [v for k, v in infos[agent].items() if not isinstance(v, bool)]
+            terms = [v for v in infos[agent].values() if isinstance(v, float)]
             assert sum(terms) == pytest.approx(reward, abs=1e-12)
             assert np.isfinite(reward)
         for agent, o in obs.items():
@@ -96,3 +99,18 @@ def test_registry_accepts_outside_games_and_names_unknown_ones():
         envs.make("hallway-v7")
     with pytest.raises(ConfigError, match="unknown key 'bogus'"):
         envs.make("hallway", bogus=1)
+
+
+def test_stag_hunt_env_pays_the_terminal_rewards():
+    env = envs.make("stag_hunt-v0", w=0.5)
+    obs, _ = env.reset(options={"test": 0})
+    berries = np.array(env.config.berries)
+    rewards = {}
+    while env.agents:
+        xy = obs["nora"].reshape(3, 2)
+        heading = np.arctan2(berries[1] - xy[:, 1], berries[0] - xy[:, 0])
+        obs, rewards, _, _, infos = env.step(
+            {a: heading[i : i + 1] for i, a in enumerate(env.agents)}
+        )
+    assert all(info["committed"] == 2 for info in infos.values())
+    assert rewards == {a: 0.5 * 4 + 0.5 * 12 for a in ("nora", "jean", "ivan")}

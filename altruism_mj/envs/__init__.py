@@ -100,3 +100,7 @@ def _ensure_builtin() -> None:
         from altruism_mj.envs.hallway_env import HallwayEnv
 
         register("hallway", HallwayEnv, 0, "Continuous Hallway: finish together")
+    if "stag_hunt" not in _REGISTRY:
+        from altruism_mj.envs.stag_hunt_env import StagHuntEnv
+
+        register("stag_hunt", StagHuntEnv, 0, "Markov Stag Hunt: two on the stag, one on berries")

@@ -6,14 +6,14 @@ from typing import Any, ClassVar
 
 import numpy as np
 from gymnasium import spaces
-from pettingzoo import ParallelEnv
 
 from altruism_mj.config import from_mapping
+from altruism_mj.envs.base import BatchOfOneEnv
 from altruism_mj.games.hallway import AGENTS, REWARD_TERMS, HallwayBatch, HallwayConfig
 from altruism_mj.testsets import hallway_tests
 
 
-class HallwayEnv(ParallelEnv):
+class HallwayEnv(BatchOfOneEnv):
     """Continuous Hallway, version 0.
 
     **Agents**: ``sharon``, ``diana``: 1 kg sliders on a 15 m hall (a = F/m − 0.1 v).
@@ -61,17 +61,13 @@ class HallwayEnv(ParallelEnv):
         height: int = 480,
         **config: Any,
     ):
-        if render_mode not in (None, "rgb_array"):
-            raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
+        self._setup_rendering(render_mode, camera, width, height)
         self.config = from_mapping(HallwayConfig, config, "hallway-v0 arguments")
-        self.render_mode = render_mode
         self.possible_agents = list(AGENTS)
         self.agents: list[str] = []
         self._batch = HallwayBatch(1, self.config, nthread=1)
         self._batch.w[:] = w
         self._rng = np.random.default_rng()
-        self._camera, self._size = camera, (width, height)
-        self._renderer: Any = None
         limit = float(self._batch.sim.model.actuator_ctrlrange[0, 1])
         self._action_space = spaces.Box(-limit, limit, shape=(1,), dtype=np.float64)
         self._observation_space = spaces.Box(-np.inf, np.inf, shape=(4,), dtype=np.float64)
@@ -116,31 +112,8 @@ class HallwayEnv(ParallelEnv):
             }
             for i, a in enumerate(AGENTS)
         }
-        terminations = {a: terminated for a in AGENTS}
-        truncations = {a: truncated for a in AGENTS}
-        if terminated or truncated:
-            self.agents = []
+        terminations, truncations = self._finish(terminated, truncated)
         return observations, rewards, terminations, truncations, infos
 
     def state(self) -> np.ndarray:
         return self._batch.state()[0].copy()
-
-    def render(self) -> np.ndarray | None:
-        if self.render_mode is None:
-            return None
-        import mujoco
-
-        model = self._batch.sim.model
-        if self._renderer is None:
-            width = min(self._size[0], model.vis.global_.offwidth)
-            height = min(self._size[1], model.vis.global_.offheight)
-            self._renderer = mujoco.Renderer(model, height=height, width=width)
-        data = self._batch.sim.get_data(0)
-        mujoco.mj_forward(model, data)
-        self._renderer.update_scene(data, camera=self._camera)
-        return self._renderer.render()
-
-    def close(self) -> None:
-        if self._renderer is not None:
-            self._renderer.close()
-            self._renderer = None

@@ -1,0 +1,116 @@
+"""The Markov Stag Hunt as a PettingZoo ``ParallelEnv`` (``stag_hunt-v0``)."""
+
+from __future__ import annotations
+
+from typing import Any, ClassVar
+
+import numpy as np
+from gymnasium import spaces
+
+from altruism_mj.config import from_mapping
+from altruism_mj.envs.base import BatchOfOneEnv
+from altruism_mj.games.stag_hunt import AGENTS, REWARD_TERMS, StagHuntBatch, StagHuntConfig
+from altruism_mj.testsets import stag_hunt_tests
+
+
+class StagHuntEnv(BatchOfOneEnv):
+    """Markov Stag Hunt, version 0.
+
+    **Agents**: ``nora``, ``jean``, ``ivan``: planar robots that move along a heading at
+    ``speed`` (4 m/s) on a 50 × 50 m field with a stag (needs two hunters) and a berry patch.
+
+    **Observation** (per agent, ``Box(0, 50, (6,))``): x, y of nora, jean and ivan, m. There is
+    no communication: every agent sees positions only (the same vector).
+
+    **Action** (per agent, ``Box(-π, π, (1,))``): the heading in rad, held for
+    ``control_period`` (0.5 s). A committed agent no longer moves.
+
+    **Rewards** (terminal only): R_i = w R_ind + (1 − w) R_team with R_ind the stag share
+    (10 split among ≥ 2 hunters), −2 for a lone hunter, 4 for berries, 0 uncommitted.
+    ``infos[agent]`` holds ``stag_share``, ``lone_hunter``, ``berries``, ``team`` (they sum
+    exactly to the reward), ``committed`` (0 none, 1 stag, 2 berries) and ``success``.
+
+    **Episode end**: terminated when every agent has committed (arrived within
+    ``capture_radius`` of a goal); truncated at 30 s. Both pay the terminal rewards.
+
+    **Arguments**: any :class:`~altruism_mj.games.stag_hunt.StagHuntConfig` field, ``w``
+    (default 0.5), ``render_mode``, ``camera``, ``width``, ``height``.
+
+    **Reset options**: ``{"starts": (3, 2) array}`` or ``{"test": k}``; otherwise random starts.
+
+    **State**: ``state()`` is the six coordinates followed by the three commitment codes.
+
+    **Versions**: v0 — first release.
+    """
+
+    metadata: ClassVar[dict[str, Any]] = {**BatchOfOneEnv.metadata, "name": "stag_hunt_v0"}
+
+    def __init__(
+        self,
+        render_mode: str | None = None,
+        w: float = 0.5,
+        camera: str = "angled",
+        width: int = 640,
+        height: int = 480,
+        **config: Any,
+    ):
+        self._setup_rendering(render_mode, camera, width, height)
+        self.config = from_mapping(StagHuntConfig, config, "stag_hunt-v0 arguments")
+        self.possible_agents = list(AGENTS)
+        self.agents: list[str] = []
+        self._batch = StagHuntBatch(1, self.config, nthread=1)
+        self._batch.w[:] = w
+        self._rng = np.random.default_rng()
+        size = self.config.field_size
+        self._action_space = spaces.Box(-np.pi, np.pi, shape=(1,), dtype=np.float64)
+        self._observation_space = spaces.Box(0.0, size, shape=(6,), dtype=np.float64)
+        low, high = np.r_[np.zeros(6), np.zeros(3)], np.r_[np.full(6, size), np.full(3, 2.0)]
+        self.state_space = spaces.Box(low, high, dtype=np.float64)
+
+    def observation_space(self, agent: str) -> spaces.Box:
+        return self._observation_space
+
+    def action_space(self, agent: str) -> spaces.Box:
+        return self._action_space
+
+    def _observations(self) -> dict[str, np.ndarray]:
+        obs = np.clip(self._batch.observations()[0], 0.0, self.config.field_size)
+        return {a: obs.copy() for a in AGENTS}
+
+    def reset(self, seed: int | None = None, options: dict[str, Any] | None = None):
+        if seed is not None:
+            self._rng = np.random.default_rng(seed)
+        options = options or {}
+        if "starts" in options:
+            starts = np.asarray(options["starts"], dtype=np.float64).reshape(1, 3, 2)
+        elif "test" in options:
+            starts = stag_hunt_tests()[int(options["test"])].reshape(1, 3, 2)
+        else:
+            starts = self._batch.sample_starts(self._rng, 1)
+        self._batch.reset(np.array([0]), starts)
+        self.agents = list(AGENTS)
+        return self._observations(), {a: {} for a in AGENTS}
+
+    def step(self, actions: dict[str, Any]):
+        if not self.agents:
+            raise RuntimeError("step() called on a finished episode; call reset() first")
+        heading = np.array([[float(np.asarray(actions[a]).reshape(-1)[0]) for a in AGENTS]])
+        result = self._batch.step(heading)
+        committed = self._batch.committed[0]
+        rewards = {a: float(result.reward[0, i]) for i, a in enumerate(AGENTS)}
+        infos = {
+            a: {
+                **{t: float(result.terms[t][0, i]) for t in REWARD_TERMS},
+                "committed": int(committed[i]),
+                "success": bool(result.success[0]),
+            }
+            for i, a in enumerate(AGENTS)
+        }
+        terminations, truncations = self._finish(
+            bool(result.terminated[0]), bool(result.truncated[0])
+        )
+        return self._observations(), rewards, terminations, truncations, infos
+
+    def state(self) -> np.ndarray:
+        xy = np.clip(self._batch.observations()[0], 0.0, self.config.field_size)
+        return np.r_[xy, self._batch.committed[0].astype(np.float64)]
