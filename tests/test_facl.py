@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from training.facl import FACL
 from training.fuzzy import FuzzyGrid
@@ -93,3 +95,28 @@ def test_outputs_are_clipped_to_the_limits():
     flat = facl.flat_index(index)
     assert facl.actor_output(flat, strength)[0] == 3.0
     assert facl.explore(np.array([3.0]), np.array([5.0]))[0] == 3.0
+
+
+@settings(max_examples=100, deadline=None)
+@given(
+    seed=st.integers(0, 2**32 - 1),
+    reward_scale=st.floats(0.0, 100.0),
+    gamma=st.floats(0.0, 1.0),
+    sigma=st.floats(0.0, 2.0),
+)
+def test_property_weights_stay_finite_and_bounded_updates(seed, reward_scale, gamma, sigma):
+    """Hundreds of updates with arbitrary bounded rewards never produce NaN or Inf."""
+    grid, facl = make(n_learners=4, gamma=gamma, sigma=sigma)
+    rng = np.random.default_rng(seed)
+    for _ in range(300):
+        x = rng.uniform(-1.0, 3.0, size=(4, 2))  # partly outside the range: clipped
+        index, strength = grid.fire(x)
+        flat = facl.flat_index(index)
+        u = facl.actor_output(flat, strength)
+        u_taken = facl.explore(u, rng.standard_normal(4))
+        next_index, next_strength = grid.fire(np.clip(x + rng.normal(0, 0.1, (4, 2)), -1, 3))
+        v_next = facl.value(facl.flat_index(next_index), next_strength)
+        reward = rng.uniform(-reward_scale, reward_scale, 4)
+        facl.update(flat, strength, reward, v_next, u_taken - u)
+    assert np.isfinite(facl.actor).all() and np.isfinite(facl.critic).all()
+    assert (np.abs(facl.actor_output(flat, strength)) <= 3.0).all()
