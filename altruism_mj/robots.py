@@ -83,3 +83,64 @@ class PlanarDriver:
         yaw = self.sim.qpos[:, self._yaw]
         target = yaw + np.angle(np.exp(1j * (heading - yaw)))
         ctrl[:, self._turn] = np.where(speed > 0, target, ctrl[:, self._turn])
+
+
+#: The differential-drive robot: a free chassis and two velocity-driven wheel hinges.
+DIFF_DRIVE_INTERFACE = RobotInterface(
+    joints=("root", "wheel_left_joint", "wheel_right_joint"),
+    actuators=("wheel_left_motor", "wheel_right_motor"),
+)
+
+
+class DiffDriveDriver:
+    """Maps (heading, speed) arrays (n_envs, n_agents) onto differential-drive wheel speeds.
+
+    A proportional heading loop: with heading error e (wrapped to [-pi, pi]), the forward
+    speed is ``speed * max(cos e, 0)`` (turn on the spot when facing away) and the turn rate
+    ``clip(turn_gain * e, -max_turn, max_turn)``; each wheel gets
+    ``(v -+ omega * track / 2) / wheel_radius``. Wheel geometry is read from the model, so a
+    user's own diff-drive file with other sizes works unchanged. A robot with speed 0 stops.
+    """
+
+    def __init__(
+        self,
+        sim,
+        agents: Sequence[str],
+        interface: RobotInterface = DIFF_DRIVE_INTERFACE,
+        turn_gain: float = 4.0,
+        max_turn: float = 4.0,
+    ):
+        model = sim.model
+        root, left, right = interface.joints
+        self.sim = sim
+        self.turn_gain, self.max_turn = turn_gain, max_turn
+        self._root = sim.joint_qpos_address([f"{a}/{root}" for a in agents])
+        self._left = sim.actuator_ids([f"{a}/{interface.actuators[0]}" for a in agents])
+        self._right = sim.actuator_ids([f"{a}/{interface.actuators[1]}" for a in agents])
+        left_joint = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, f"{agents[0]}/{left}")
+        right_joint = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, f"{agents[0]}/{right}")
+        left_body, right_body = model.jnt_bodyid[left_joint], model.jnt_bodyid[right_joint]
+        self.track = float(np.linalg.norm(model.body_pos[left_body] - model.body_pos[right_body]))
+        wheel_geom = int(np.flatnonzero(model.geom_bodyid == left_body)[0])
+        self.wheel_radius = float(model.geom_size[wheel_geom, 0])
+
+    def yaw(self) -> np.ndarray:
+        """(n_envs, n_agents) chassis heading from the free joint's quaternion, rad."""
+        q = self.sim.qpos[:, self._root[:, None] + np.arange(3, 7)]  # w, x, y, z
+        w, x, y, z = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
+        return np.arctan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+
+    def xy(self) -> np.ndarray:
+        """(n_envs, n_agents, 2) chassis position in the world, m."""
+        return self.sim.qpos[:, self._root[:, None] + np.arange(2)]
+
+    def apply(self, heading: np.ndarray, speed: np.ndarray) -> None:
+        error = np.angle(np.exp(1j * (heading - self.yaw())))
+        forward = speed * np.maximum(np.cos(error), 0.0)
+        turn = np.where(
+            speed > 0, np.clip(self.turn_gain * error, -self.max_turn, self.max_turn), 0.0
+        )
+        half = turn * self.track / 2.0
+        ctrl = self.sim.ctrl
+        ctrl[:, self._left] = (forward - half) / self.wheel_radius
+        ctrl[:, self._right] = (forward + half) / self.wheel_radius

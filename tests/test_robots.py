@@ -1,0 +1,38 @@
+"""Robot drivers: commanded heading and speed are tracked by the physics."""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+
+from altruism_mj.physics import BatchedSim
+from altruism_mj.robots import DIFF_DRIVE_INTERFACE, DiffDriveDriver, load_robot_spec
+
+FLOOR = """<mujoco><option timestep="0.002"/><worldbody>
+<geom name="floor" type="plane" size="20 20 0.1" contype="0" conaffinity="2"/>
+<site name="spawn_a" pos="0 0 0"/><site name="spawn_b" pos="0 3 0"/></worldbody></mujoco>"""
+
+
+def test_diff_drive_tracks_heading_and_speed_through_wheel_contact():
+    spec = mujoco.MjSpec.from_string(FLOOR)
+    for agent in ("a", "b"):
+        robot = load_robot_spec("diff_drive", DIFF_DRIVE_INTERFACE)
+        spec.site(f"spawn_{agent}").attach_body(robot.body("base"), f"{agent}/", "")
+    model = spec.compile()
+    sim = BatchedSim(model, n_envs=3, substeps=50)  # 0.1 s per control step
+    driver = DiffDriveDriver(sim, ["a", "b"])
+    assert abs(driver.track - 0.24) < 1e-9 and abs(driver.wheel_radius - 0.05) < 1e-9
+    heading = np.array([[0.0, np.pi / 2], [np.pi, -np.pi / 2], [np.pi / 4, 0.0]])
+    speed = np.array([[1.0, 1.0], [0.5, 1.0], [1.0, 0.0]])
+    start = driver.xy().copy()
+    for _ in range(60):  # 6 s
+        driver.apply(heading, speed)
+        sim.step()
+    moved = driver.xy() - start
+    direction = np.arctan2(moved[..., 1], moved[..., 0])
+    going = speed > 0
+    np.testing.assert_allclose(np.angle(np.exp(1j * (driver.yaw() - heading)))[going], 0, atol=0.1)
+    np.testing.assert_allclose(np.angle(np.exp(1j * (direction - heading)))[going], 0, atol=0.15)
+    distance = np.linalg.norm(moved, axis=-1)
+    assert (distance[going] > 0.6 * 6 * speed[going]).all()  # it really drives, wheels on floor
+    assert distance[~going].max() < 0.05  # a robot told to stop stays put
