@@ -25,6 +25,7 @@ class RobotInterface:
     joints: tuple[str, ...]
     actuators: tuple[str, ...]
     root_body: str = "base"
+    ground_contact: bool = False  # wheels must touch the floor: scenes enable it (bit 2)
 
 
 #: The hallway's 1-D force interface: slide joint along x and a force motor on it.
@@ -66,14 +67,53 @@ class PlanarDriver:
     instead of spinning when the heading crosses +-pi. A stopped agent keeps its yaw target.
     """
 
+    max_timestep: float | None = None  # servo-driven slides are stable at any game timestep
+
     def __init__(self, sim, agents: Sequence[str], interface: RobotInterface = PLANAR_INTERFACE):
-        yaw = interface.joints[2]
+        slide_x, slide_y, yaw = interface.joints
         vel_x, vel_y, turn = interface.actuators
         self.sim = sim
         self._vx = sim.actuator_ids([f"{a}/{vel_x}" for a in agents])
         self._vy = sim.actuator_ids([f"{a}/{vel_y}" for a in agents])
         self._turn = sim.actuator_ids([f"{a}/{turn}" for a in agents])
         self._yaw = sim.joint_qpos_address([f"{a}/{yaw}" for a in agents])
+        self._x = sim.joint_qpos_address([f"{a}/{slide_x}" for a in agents])
+        self._y = sim.joint_qpos_address([f"{a}/{slide_y}" for a in agents])
+        self._vxd = sim.joint_dof_address([f"{a}/{slide_x}" for a in agents])
+        self._vyd = sim.joint_dof_address([f"{a}/{slide_y}" for a in agents])
+        data = mujoco.MjData(sim.model)  # once: where qpos = 0 puts each robot
+        mujoco.mj_kinematics(sim.model, data)
+        bases = [
+            mujoco.mj_name2id(sim.model, mujoco.mjtObj.mjOBJ_BODY, f"{a}/{interface.root_body}")
+            for a in agents
+        ]
+        self.origin = data.xpos[bases, :2].copy()  # (agents, 2)
+
+    def xy(self) -> np.ndarray:
+        """(n_envs, n_agents, 2) world position, m."""
+        qpos = self.sim.qpos
+        return np.stack([qpos[:, self._x], qpos[:, self._y]], axis=-1) + self.origin
+
+    def yaw(self) -> np.ndarray:
+        """(n_envs, n_agents) body yaw, rad (unwrapped)."""
+        return self.sim.qpos[:, self._yaw]
+
+    def velocity(self) -> np.ndarray:
+        """(n_envs, n_agents, 2) world-frame velocity, m/s."""
+        qvel = self.sim.qvel
+        return np.stack([qvel[:, self._vxd], qvel[:, self._vyd]], axis=-1)
+
+    def place(self, ids: np.ndarray, xy: np.ndarray) -> None:
+        """Put the robots of environments ``ids`` at ``xy`` (len(ids), n_agents, 2)."""
+        qpos = self.sim.qpos
+        qpos[np.ix_(ids, self._x)] = xy[..., 0] - self.origin[:, 0]
+        qpos[np.ix_(ids, self._y)] = xy[..., 1] - self.origin[:, 1]
+
+    def write_pose(self, qpos: np.ndarray, xy: np.ndarray, yaw: np.ndarray) -> None:
+        """Write poses (T, n_agents, 2) and yaws (T, n_agents) into qpos rows, for replays."""
+        qpos[:, self._x] = xy[..., 0] - self.origin[:, 0]
+        qpos[:, self._y] = xy[..., 1] - self.origin[:, 1]
+        qpos[:, self._yaw] = yaw
 
     def apply(self, heading: np.ndarray, speed: np.ndarray) -> None:
         """Write the commands of every environment (rows of ``heading`` and ``speed``)."""
@@ -89,6 +129,7 @@ class PlanarDriver:
 DIFF_DRIVE_INTERFACE = RobotInterface(
     joints=("root", "wheel_left_joint", "wheel_right_joint"),
     actuators=("wheel_left_motor", "wheel_right_motor"),
+    ground_contact=True,
 )
 
 
@@ -97,10 +138,14 @@ class DiffDriveDriver:
 
     A proportional heading loop: with heading error e (wrapped to [-pi, pi]), the forward
     speed is ``speed * max(cos e, 0)`` (turn on the spot when facing away) and the turn rate
-    ``clip(turn_gain * e, -max_turn, max_turn)``; each wheel gets
+    ``clip(turn_gain * e, -max_turn, max_turn)``. The command is held for a control period,
+    so the gain is at most 0.8 / ``control_period``: a larger one would overshoot the heading
+    within the period and oscillate. Each wheel gets
     ``(v -+ omega * track / 2) / wheel_radius``. Wheel geometry is read from the model, so a
     user's own diff-drive file with other sizes works unchanged. A robot with speed 0 stops.
     """
+
+    max_timestep: float | None = 0.002  # wheel-floor contact needs a fine step
 
     def __init__(
         self,
@@ -113,8 +158,12 @@ class DiffDriveDriver:
         model = sim.model
         root, left, right = interface.joints
         self.sim = sim
-        self.turn_gain, self.max_turn = turn_gain, max_turn
+        period = sim.substeps * model.opt.timestep
+        self.turn_gain, self.max_turn = min(turn_gain, 0.8 / period), max_turn
         self._root = sim.joint_qpos_address([f"{a}/{root}" for a in agents])
+        self._root_joints = np.array(
+            [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, f"{a}/{root}") for a in agents]
+        )
         self._left = sim.actuator_ids([f"{a}/{interface.actuators[0]}" for a in agents])
         self._right = sim.actuator_ids([f"{a}/{interface.actuators[1]}" for a in agents])
         left_joint = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, f"{agents[0]}/{left}")
@@ -144,3 +193,48 @@ class DiffDriveDriver:
         ctrl = self.sim.ctrl
         ctrl[:, self._left] = (forward - half) / self.wheel_radius
         ctrl[:, self._right] = (forward + half) / self.wheel_radius
+
+    def velocity(self) -> np.ndarray:
+        """(n_envs, n_agents, 2) world-frame chassis velocity, m/s."""
+        dof = self.sim.model.jnt_dofadr[self._root_joints]
+        return self.sim.qvel[:, dof[:, None] + np.arange(2)]
+
+    def place(self, ids: np.ndarray, xy: np.ndarray) -> None:
+        """Put the robots of environments ``ids`` at ``xy`` (len(ids), n_agents, 2), at rest."""
+        qpos = self.sim.qpos
+        for axis in range(2):
+            qpos[np.ix_(ids, self._root + axis)] = xy[..., axis]
+
+    def write_pose(self, qpos: np.ndarray, xy: np.ndarray, yaw: np.ndarray) -> None:
+        """Write poses (T, n_agents, 2) and yaws (T, n_agents) into qpos rows, for replays."""
+        for axis in range(2):
+            qpos[:, self._root + axis] = xy[..., axis]
+        half = yaw / 2.0
+        qpos[:, self._root + 3] = np.cos(half)
+        qpos[:, self._root + 4] = 0.0
+        qpos[:, self._root + 5] = 0.0
+        qpos[:, self._root + 6] = np.sin(half)
+
+
+PLANAR_ROBOTS = ((PLANAR_INTERFACE, PlanarDriver), (DIFF_DRIVE_INTERFACE, DiffDriveDriver))
+
+
+def planar_robot(robot: str | Path) -> tuple[RobotInterface, type]:
+    """The interface and driver class of a planar mobile robot file: point mass or diff drive.
+
+    The file is recognised by its joints; one that fits neither is refused naming what the
+    closest interface misses.
+    """
+    errors = []
+    for interface, driver in PLANAR_ROBOTS:
+        try:
+            load_robot_spec(robot, interface)
+        except ModelError as exc:
+            errors.append(str(exc))
+            continue
+        return interface, driver
+    if any("malformed" in e for e in errors):
+        raise ModelError(errors[0])
+    raise ModelError(
+        f"{errors[0]} (nor is it a diff-drive robot: {errors[1].split(' has ', 1)[-1]})"
+    )

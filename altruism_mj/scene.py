@@ -56,6 +56,16 @@ def build_scene(
         for geom in body.find_all(mujoco.mjtObj.mjOBJ_GEOM):
             if geom.rgba[0] == geom.rgba[1] == geom.rgba[2]:  # grey parts take the agent colour
                 geom.rgba = color
+    if interface.ground_contact:  # wheels (contype 2) must touch the floor planes
+        contact_off = int(mujoco.mjtDisableBit.mjDSBL_CONTACT)
+        if spec.option.disableflags & contact_off:
+            # the scene wanted no contacts: keep it so for everything but wheels on the floor
+            spec.option.disableflags &= ~contact_off
+            for geom in spec.geoms:
+                geom.contype, geom.conaffinity = geom.contype & 2, geom.conaffinity & 2
+        for geom in spec.geoms:
+            if geom.type == mujoco.mjtGeom.mjGEOM_PLANE:
+                geom.conaffinity = geom.conaffinity | 2
     try:
         return spec.compile()
     except Exception as exc:

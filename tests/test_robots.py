@@ -36,3 +36,35 @@ def test_diff_drive_tracks_heading_and_speed_through_wheel_contact():
     distance = np.linalg.norm(moved, axis=-1)
     assert (distance[going] > 0.6 * 6 * speed[going]).all()  # it really drives, wheels on floor
     assert distance[~going].max() < 0.05  # a robot told to stop stays put
+
+
+def test_stag_hunt_runs_with_the_diff_drive_robot():
+    """The same game and scripted policies, with wheels on the floor instead of slides."""
+    from altruism_mj.games.stag_hunt import (
+        StagHuntConfig,
+        all_stag,
+        build_model,
+        follow,
+        nearest_two_hunt,
+        play,
+    )
+    from altruism_mj.testsets import stag_hunt_tests
+
+    config = StagHuntConfig(robot="diff_drive", timestep=0.002, control_period=0.1)
+    model = build_model(config)
+    assert model.njnt == 3 * 3  # a free joint and two wheel hinges per robot
+    starts = stag_hunt_tests()
+    assert (
+        play(config, starts, follow(config, nearest_two_hunt(config, starts))).success.mean() >= 0.8
+    )
+    assert play(config, starts, follow(config, all_stag(config, starts))).success.mean() == 0.0
+
+
+def test_wheeled_robot_refuses_a_coarse_timestep():
+    import pytest
+
+    from altruism_mj.errors import ConfigError
+    from altruism_mj.games.stag_hunt import StagHuntConfig, build_model
+
+    with pytest.raises(ConfigError, match=r"robot 'diff_drive' needs game\.timestep <= 0\.002"):
+        build_model(StagHuntConfig(robot="diff_drive"))

@@ -49,9 +49,9 @@ import mujoco
 import numpy as np
 
 from altruism_mj.config import setting
-from altruism_mj.errors import ModelError
+from altruism_mj.errors import ConfigError, ModelError
 from altruism_mj.physics import BatchedSim
-from altruism_mj.robots import PLANAR_INTERFACE, PlanarDriver
+from altruism_mj.robots import PLANAR_INTERFACE, planar_robot
 from altruism_mj.scene import AGENT_COLORS, build_scene
 
 AGENTS = ("nora", "jean", "ivan")
@@ -169,9 +169,13 @@ def build_model(config: StagHuntConfig) -> mujoco.MjModel:
     fenced by limits on the slide joints, so no agent leaves [0, field_size]^2 (there are no
     contacts in this scene).
     """
-    model = build_scene(
-        "stag_field", config.robot, AGENTS, PLANAR_INTERFACE, timestep=config.timestep
-    )
+    interface, driver = planar_robot(config.robot)
+    if driver.max_timestep is not None and config.timestep > driver.max_timestep:
+        raise ConfigError(
+            f"robot '{config.robot}' needs game.timestep <= {driver.max_timestep} s "
+            f"(wheel contact), got {config.timestep}"
+        )
+    model = build_scene("stag_field", config.robot, AGENTS, interface, timestep=config.timestep)
     for goal in GOALS:
         site = _ids(model, mujoco.mjtObj.mjOBJ_SITE, [goal])[0]
         shift = np.array([*getattr(config, goal), 0.0]) - model.site_pos[site]
@@ -183,6 +187,8 @@ def build_model(config: StagHuntConfig) -> mujoco.MjModel:
                 model.geom_pos[g] += shift
         zone = _ids(model, mujoco.mjtObj.mjOBJ_GEOM, [f"{goal}_zone"])[0]
         model.geom_size[zone, 0] = config.capture_radius
+    if interface is not PLANAR_INTERFACE:  # wheeled robots are not fenced (no slides to limit)
+        return _mark_agents(model, config)
     # the fence: slide limits keep every agent's centre on the field (qpos is relative to spawn)
     data = mujoco.MjData(model)
     mujoco.mj_kinematics(model, data)
@@ -192,6 +198,10 @@ def build_model(config: StagHuntConfig) -> mujoco.MjModel:
         origin = data.xpos[bases, axis]
         model.jnt_limited[slides] = True
         model.jnt_range[slides] = np.stack([-origin, config.field_size - origin], axis=1)
+    return _mark_agents(model, config)
+
+
+def _mark_agents(model: mujoco.MjModel, config: StagHuntConfig) -> mujoco.MjModel:
     markers = _ids(model, mujoco.mjtObj.mjOBJ_SITE, [f"{a}/center" for a in AGENTS])
     model.site_size[markers, 0] = config.marker_radius
     model.site_rgba[markers] = np.array(AGENT_COLORS[: len(AGENTS)])
@@ -255,16 +265,8 @@ class StagHuntBatch:
         self.n_envs = n_envs
         model = build_model(config)
         self.sim = BatchedSim(model, n_envs, config.substeps, nthread=nthread)
-        self.driver = PlanarDriver(self.sim, AGENTS)
-        self.x_address = self.sim.joint_qpos_address([f"{a}/slide_x" for a in AGENTS])
-        self.y_address = self.sim.joint_qpos_address([f"{a}/slide_y" for a in AGENTS])
-        self.vx_address = self.sim.joint_dof_address([f"{a}/slide_x" for a in AGENTS])
-        self.vy_address = self.sim.joint_dof_address([f"{a}/slide_y" for a in AGENTS])
-        self.yaw_address = self.sim.joint_qpos_address([f"{a}/yaw" for a in AGENTS])
-        data = mujoco.MjData(model)  # once, to find where qpos = 0 puts each robot
-        mujoco.mj_kinematics(model, data)
-        bases = _ids(model, mujoco.mjtObj.mjOBJ_BODY, [f"{a}/base" for a in AGENTS])
-        self.origin = data.xpos[bases, :2].copy()  # (3, 2) world xy at qpos = 0
+        _, driver = planar_robot(config.robot)
+        self.driver = driver(self.sim, AGENTS)  # point mass or diff drive: the same accessors
         self.goals = config.goals()
         self.w = np.full(n_envs, 0.5)
         self.steps = np.zeros(n_envs, dtype=np.int64)
@@ -276,17 +278,15 @@ class StagHuntBatch:
     # named accessors -------------------------------------------------------------------------
     def agent_xy(self) -> np.ndarray:
         """(n_envs, 3, 2) world x and y of nora, jean and ivan, m."""
-        qpos = self.sim.qpos
-        return np.stack([qpos[:, self.x_address], qpos[:, self.y_address]], axis=-1) + self.origin
+        return self.driver.xy()
 
     def agent_vel(self) -> np.ndarray:
         """(n_envs, 3, 2) world-frame velocity, m/s."""
-        qvel = self.sim.qvel
-        return np.stack([qvel[:, self.vx_address], qvel[:, self.vy_address]], axis=-1)
+        return self.driver.velocity()
 
     def agent_yaw(self) -> np.ndarray:
-        """(n_envs, 3) body yaw, rad (unwrapped)."""
-        return self.sim.qpos[:, self.yaw_address]
+        """(n_envs, 3) body yaw, rad."""
+        return self.driver.yaw()
 
     def observations(self) -> np.ndarray:
         """(n_envs, 6): x, y of nora, jean, ivan: what every agent's high-level policy sees."""
@@ -304,9 +304,7 @@ class StagHuntBatch:
             return
         starts = np.asarray(starts, dtype=np.float64).reshape(len(ids), 3, 2)
         self.sim.reset(ids)
-        qpos = self.sim.qpos
-        qpos[np.ix_(ids, self.x_address)] = starts[..., 0] - self.origin[:, 0]
-        qpos[np.ix_(ids, self.y_address)] = starts[..., 1] - self.origin[:, 1]
+        self.driver.place(ids, starts)
         self.sim.qvel[ids] = 0.0
         self.sim.ctrl[ids] = 0.0
         self.sim.forward(ids)
