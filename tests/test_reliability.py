@@ -95,3 +95,42 @@ def test_property_config_parser_accepts_or_names_the_key(key, value):
         section = getattr(exp, parents[0]) if parents else exp
         stored = getattr(section, leaf)
         assert stored == (tuple(value) if isinstance(value, list) else value)
+
+
+def test_non_finite_values_stop_hierarchical_training_naming_the_run():
+    from training.stag_hunt import StagHuntExperiment
+    from training.stag_hunt import train as train_stag
+
+    exp = load_experiment(StagHuntExperiment, None, ["train.episodes=4"])
+    good = {"gamma_nora": 1.0, "gamma_jean": 1.0, "gamma_ivan": 1.0, "w": 0.0, "sigma": 0.5}
+    bad = dict(good, sigma=float("nan"))
+    with pytest.raises(
+        TrainingDiverged, match=r"run 1 \(genes .*'sigma': nan.*non-finite HLP output"
+    ):
+        train_stag(exp, [good, bad], np.random.SeedSequence(0).spawn(2))
+
+
+@pytest.mark.parametrize(
+    "game,args,needle",
+    [
+        ("hallway", ["--set", "ga.population=3"], "'ga.population' = 3 is out of range"),
+        ("stag_hunt", ["--set", "game.decision_period=0.1"], "[game]"),
+        ("stag_hunt", ["--set", "game.robot=tank"], "unknown robot model 'tank'"),
+        ("hallway", ["--set", "game.robot=/nonexistent/robot.xml"], "unknown robot model"),
+    ],
+)
+def test_tune_rejects_bad_input_with_one_line(game, args, needle, tmp_path):
+    result = run_cli("tune", game, *args, "--executor", "serial", "--out", str(tmp_path / "out"))
+    assert result.returncode == 2, result.stderr
+    lines = [line for line in result.stderr.splitlines() if line.strip()]
+    assert len(lines) == 1 and needle in lines[0], result.stderr
+
+
+def test_malformed_robot_file_is_named(tmp_path):
+    robot = tmp_path / "broken.xml"
+    robot.write_text("<mujoco><worldbody><body name='base'>")
+    result = run_cli(
+        "train", "hallway", "--set", f"game.robot={robot!s}", "--out", str(tmp_path / "o")
+    )
+    assert result.returncode == 2
+    assert "robot 'broken.xml' is malformed MJCF" in result.stderr

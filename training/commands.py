@@ -139,6 +139,7 @@ def _print_summary(summary: dict[str, Any], run_dir: Path) -> None:
 def train_command(args: argparse.Namespace) -> int:
     game = get_game(args.game)
     exp = load_experiment(game.experiment, args.config, args.overrides)
+    game.check(exp)
     run_dir = new_run_dir(args.out, "train", game.name)
     seed = 0 if args.seed is None else args.seed
     summary = train_run(game, exp, hyper_genes(game, exp), seed, run_dir)

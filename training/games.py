@@ -28,6 +28,12 @@ class GameLearning:
     evaluate: Callable[..., Any]  # (exp, actor, record=False) -> rollout with .passed
     report: Callable[..., list[str]] | None = None  # (exp, rollout, test, out_dir) -> files
     replay: Callable[..., Any] | None = None  # (exp, rollout, test) -> (model, times, qpos)
+    build_model: Callable[..., Any] | None = None  # (exp.game) -> MjModel, to check configs early
+
+    def check(self, exp: Any) -> None:
+        """Build the game's model once, so a bad robot or scene fails before any work starts."""
+        if self.build_model is not None:
+            self.build_model(exp.game)
 
 
 _REGISTRY: dict[str, GameLearning] = {}
@@ -54,6 +60,7 @@ def game_names() -> list[str]:
 
 def _ensure_builtin() -> None:
     if "hallway" not in _REGISTRY:
+        from altruism_mj.games import hallway as hallway_game
         from training import hallway, hallway_report
 
         register(
@@ -66,9 +73,11 @@ def _ensure_builtin() -> None:
                 evaluate=hallway.evaluate,
                 report=hallway_report.plot_test_game,
                 replay=hallway.replay,
+                build_model=hallway_game.build_model,
             )
         )
     if "stag_hunt" not in _REGISTRY:
+        from altruism_mj.games import stag_hunt as stag_hunt_game
         from training import stag_hunt, stag_hunt_report
 
         register(
@@ -81,6 +90,7 @@ def _ensure_builtin() -> None:
                 evaluate=stag_hunt.evaluate,
                 report=stag_hunt_report.plot_test_game,
                 replay=stag_hunt.replay,
+                build_model=stag_hunt_game.build_model,
             )
         )
 

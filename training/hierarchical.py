@@ -36,7 +36,7 @@ from typing import Any, Protocol
 import numpy as np
 
 from altruism_mj.config import setting
-from training.facl import FACL
+from training.facl import FACL, check_finite
 from training.fuzzy import FuzzyGrid
 
 LLP_FORMAT = 1  # bump when the LLP training procedure changes, to invalidate the cache
@@ -343,6 +343,13 @@ class HighLevelPolicy:
         self.pending = np.zeros(n_slots, dtype=bool)
         self.collected = np.zeros(n_slots)
         self.output = np.zeros(n_slots)  # the output last taken by each slot
+        self.decisions = 0  # decision rounds so far, to name where a training diverged
+        self.describe: Callable[[np.ndarray], str] = lambda slots: (
+            f"learner(s) {sorted({int(x) for x in self.learner[slots]})}"
+        )
+
+    def _check(self, values: np.ndarray, slots: np.ndarray, what: str) -> None:
+        check_finite(values, self.decisions, lambda bad: self.describe(slots[bad]), what)
 
     def collect(self, reward: np.ndarray) -> None:
         """Add this control step's reward (n_slots,) to each slot's current interval."""
@@ -364,7 +371,7 @@ class HighLevelPolicy:
             closing = self.pending[slots]
             if closing.any():
                 c = slots[closing]
-                self.facl.update(
+                delta = self.facl.update(
                     self.flat[c],
                     self.strength[c],
                     self.collected[c],
@@ -372,8 +379,11 @@ class HighLevelPolicy:
                     self.exploration[c],
                     self.learner[c],
                 )
+                self._check(delta, c, "TD error")
         u = self.facl.output(flat, strength)
         taken = u if noise is None else self.facl.explore(u, learner, noise[slots])
+        self._check(taken, slots, "HLP output")
+        self.decisions += 1
         self.flat[slots], self.strength[slots] = flat, strength
         self.exploration[slots] = taken - u
         self.pending[slots] = noise is not None
@@ -385,7 +395,7 @@ class HighLevelPolicy:
         """Terminal TD step (V(s') = 0) for the slots in ``ending`` that have a decision open."""
         slots = np.flatnonzero(ending & self.pending)
         if len(slots):
-            self.facl.update(
+            delta = self.facl.update(
                 self.flat[slots],
                 self.strength[slots],
                 self.collected[slots],
@@ -393,5 +403,6 @@ class HighLevelPolicy:
                 self.exploration[slots],
                 self.learner[slots],
             )
+            self._check(delta, slots, "TD error")
         self.pending[ending] = False
         self.collected[ending] = 0.0

@@ -222,6 +222,7 @@ def repeat_command(args: argparse.Namespace) -> int:
             data.setdefault("repeat", {})["runs"] = args.runs
             exp = from_mapping(game.experiment, data, "--runs")
         seed = 0 if args.seed is None else args.seed
+        game.check(exp)
         run_dir = new_run_dir(args.out, COMMAND, game.name)
         config = {
             "command": COMMAND,

@@ -194,6 +194,10 @@ def train(
     )
     run_of_env = np.repeat(np.arange(runs), per_run)
     hlp = HighLevelPolicy(facl, (3 * run_of_env[:, None] + np.arange(3)).ravel())
+    hlp.describe = lambda slots: "; ".join(
+        f"run {r} (genes {dict(genes[r])})"
+        for r in sorted({int(s) // (3 * per_run) for s in slots})
+    )
 
     streams = [np.random.default_rng(s) for s in seeds]
     starts = np.stack([env.sample_starts(rng, episodes) for rng in streams])  # (R, E, 3, 2)

@@ -74,6 +74,7 @@ def tune_command(args: argparse.Namespace) -> int:
         seed = 0 if args.seed is None else args.seed
         source = args.config or "defaults"
         ga.check_config(exp.ga, game.genes, source)
+        game.check(exp)
     with make_executor(args.executor, args.workers, args.address) as executor:
         if not args.resume:
             run_dir = new_run_dir(args.out, COMMAND, game.name)
