@@ -93,6 +93,21 @@ def _ensure_builtin() -> None:
                 build_model=stag_hunt_game.build_model,
             )
         )
+    if "room" not in _REGISTRY:
+        from training import room, room_report
+
+        register(
+            GameLearning(
+                name="room",
+                experiment=room.RoomExperiment,
+                agents=room.AGENTS,
+                genes=room.GENES,
+                train=room.train,
+                evaluate=room.evaluate,
+                report=room_report.plot_test_game,
+                replay=room.replay,
+            )
+        )
 
 
 @dataclass

@@ -1,0 +1,665 @@
+"""Leaving a Room (SPEC 2.3): five round robots leave a 10 x 10 m room through one door; those
+that collide crash and leave the game, so some must wait while others pass.
+
+Agents: ``r0`` ... ``r4``, planar point-mass robots (``models/robots/point_mass.xml``, a 0.15 m
+collision sphere) driven by a heading and a go/stop flag: a going robot moves along its heading
+at ``speed``, a stopped one gets a zero velocity command and holds its place. The command is held
+over ``control_period``; decisions (charged ``decision_cost``) fall every ``decision_period``.
+
+Geometry (``models/scenes/room.xml``): the room's interior is x, y in [0, 10]; the door, of
+width ``door_width``, is centred at (5, 10) in the north wall (0.2 m thick). A robot **exits**
+when its centre reaches y >= ``EXIT_Y`` = 10.35 (the wall's outer face plus the robot radius,
+so it is fully outside). "Closer to the exit in y" means a larger y (SPEC's sign convention).
+
+Rules (every choice the SPEC leaves open is a config field; see ``docs/room.md``):
+
+- **Crash.** Two robots in the room crash when their centres are closer than
+  ``crash_distance`` (0.3 m) after a physics step. With 0.15 m spheres this is exactly the
+  condition under which MuJoCo creates a robot-robot contact (sphere-sphere distance < 0 with
+  zero margin), and the contact is real: robots push each other and the walls with MuJoCo's
+  solver. The rule uses the centre distance, because it is computed for the whole batch from
+  qpos without contact buffers; ``tests/test_room.py`` checks that it agrees with MuJoCo's
+  contact list step by step. Detection is exact to the physics step although the control is
+  held over ``substeps``: an environment in which two robots *could* touch within the control
+  period (their gap is within a conservative bound of their speeds times the period) is stepped
+  one physics step at a time and checked after each; all others take the whole period in one
+  batched call (no pair can touch there; a final check would still catch one and count it in
+  ``late_crashes``, which the tests require to stay 0). The crash is reported in the physics
+  step after which the contact exists, i.e. the step whose state MuJoCo's collision detection
+  first finds touching.
+- **Leaving the game.** A robot that crashes (R_ind = ``crash_reward``, -2) or exits leaves the
+  game at once: it is parked outside the room (exited robots north of the door, crashed ones
+  south of the room), stops, no longer pays decision costs and no longer counts in anyone's
+  observation.
+- **Exit order** pays ``exit_rewards`` (8, 7, 6, 5, 4) in the order of the exit instants
+  (interpolated inside the physics step; exact ties go to the lower robot index).
+- **Rewards.** Every robot in the room pays ``decision_cost`` (-0.1) at every decision instant
+  (t = 0, 3, 6, ... s). When the episode ends every robot gets ``R_i = w R_ind_i + (1 - w) R_team``
+  with ``R_team = sum_j R_ind_j``; a robot still in the room at the time limit has R_ind = 0.
+  The ``info`` terms, summing exactly to the reward in this order, are ``decision``, ``exit``
+  (w times the exit reward), ``crash`` (w times the crash reward) and ``team`` ((1 - w) R_team).
+- **Episode end.** When no robot is left in the room (``terminated``), or at
+  ``max_episode_seconds`` (``truncated``); both pay the terminal rewards.
+- **Success** (the test's pass condition): all five exited and none crashed.
+
+Worked example (SPEC): 3 exit and 2 crash, R_team = 8 + 7 + 6 - 2 - 2 = 17; with w = 0.8629 a
+crashed robot gets 0.8629 * (-2) + 0.1371 * 17 = 0.6049.
+
+Observations (the shared HLP's inputs, SPEC 2.3): per robot 5 signed distances, the 4 other
+robots sorted nearest first (Euclidean centre distance, positive when the other robot's y is
+larger, i.e. it is closer to the exit in y) and then the distance to the door's centre (always
+positive: the door is the exit). A robot that has left the game appears as ``-absent_distance``
+(far behind). Sorting makes the inputs independent of robot names, which one HLP shared by
+all robots needs.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from altruism_mj.config import setting
+from altruism_mj.errors import ModelError
+from altruism_mj.physics import BatchedSim
+from altruism_mj.robots import PLANAR_INTERFACE, PlanarDriver, load_robot_spec
+from altruism_mj.scene import AGENT_COLORS, load_scene_spec
+
+AGENTS = ("r0", "r1", "r2", "r3", "r4")
+N_ROBOTS = 5
+ROOM = 10.0  # interior side, m (fixed by models/scenes/room.xml)
+DOOR = np.array([5.0, 10.0])  # door centre on the wall's inner face
+WALL_THICKNESS = 0.2
+REWARD_TERMS = ("decision", "exit", "crash", "team")
+#: Parking spots (x, y) of robots that left the game, one per robot index.
+EXIT_PARK = np.stack([1.0 + 2.0 * np.arange(N_ROBOTS), np.full(N_ROBOTS, 12.4)], axis=1)
+CRASH_PARK = np.stack([1.0 + 2.0 * np.arange(N_ROBOTS), np.full(N_ROBOTS, -1.0)], axis=1)
+
+
+def _multiple(value: float, unit: float) -> bool:
+    ratio = value / unit
+    return abs(ratio - round(ratio)) < 1e-6 and round(ratio) >= 1
+
+
+@dataclass(frozen=True)
+class RoomConfig:
+    """Physics, geometry and payoffs of Leaving a Room. Defaults are the quick scale."""
+
+    timestep: float = setting(0.02, "physics timestep, s", lo=0.0, lo_open=True)
+    control_period: float = setting(
+        0.2, "seconds a command is held (a multiple of timestep)", lo=0.0, lo_open=True
+    )
+    decision_period: float = setting(
+        3.0,
+        "seconds between high-level decisions (SPEC: 3; a multiple of control_period)",
+        lo=0.0,
+        lo_open=True,
+    )
+    max_episode_seconds: float = setting(
+        80.0, "episode time limit, s (SPEC: 80)", lo=0.0, lo_open=True
+    )
+    door_width: float = setting(
+        1.0, "width of the door gap, m (assumed; a robot is 0.3 m wide)", lo=0.31, hi=9.0
+    )
+    speed: float = setting(0.5, "speed of a going robot, m/s (assumed)", lo=0.0, lo_open=True)
+    crash_distance: float = setting(
+        0.3, "two robots whose centres are closer than this crash, m (SPEC: 0.3)", lo=0.0
+    )
+    exit_rewards: tuple[float, float, float, float, float] = setting(
+        (8.0, 7.0, 6.0, 5.0, 4.0), "R_ind by exit order, first to fifth (SPEC: 8, 7, 6, 5, 4)"
+    )
+    crash_reward: float = setting(-2.0, "R_ind of a crashed robot (SPEC: -2)")
+    decision_cost: float = setting(
+        -0.1, "reward of every decision of a robot in the room (SPEC: -0.1)"
+    )
+    start_door_distance: float = setting(
+        5.0, "starts are at least this far from the door's centre, m (SPEC: 5)", lo=0.0
+    )
+    start_gap: float = setting(
+        0.6, "minimum distance between robot centres at the start, m (no overlaps)", lo=0.3
+    )
+    start_margin: float = setting(
+        0.3, "minimum distance of a start from the walls' inner faces, m", lo=0.15
+    )
+    absent_distance: float = setting(
+        10.0, "signed distance that stands for a robot that has left the game, m", lo=0.0
+    )
+    robot: str = setting(
+        "point_mass", "planar robot with a sphere collision geom (models/robots or a path)"
+    )
+
+    def validate(self) -> None:
+        if not _multiple(self.control_period, self.timestep):
+            raise ValueError(
+                f"control_period ({self.control_period}) must be a positive multiple of "
+                f"timestep ({self.timestep})"
+            )
+        if not _multiple(self.decision_period, self.control_period):
+            raise ValueError(
+                f"decision_period ({self.decision_period}) must be a positive multiple of "
+                f"control_period ({self.control_period}) and not shorter"
+            )
+        if not _multiple(self.max_episode_seconds, self.control_period):
+            raise ValueError(
+                f"max_episode_seconds ({self.max_episode_seconds}) must be a multiple of "
+                f"control_period ({self.control_period})"
+            )
+
+    @property
+    def substeps(self) -> int:
+        return round(self.control_period / self.timestep)
+
+    @property
+    def max_steps(self) -> int:
+        """Control steps in a full-length episode."""
+        return round(self.max_episode_seconds / self.control_period)
+
+    @property
+    def decision_steps(self) -> int:
+        """Control steps per high-level decision."""
+        return round(self.decision_period / self.control_period)
+
+
+#: A robot has exited when its centre is past the wall's outer face by a robot radius.
+EXIT_Y = ROOM + WALL_THICKNESS + 0.15
+
+
+def build_model(config: RoomConfig) -> mujoco.MjModel:
+    """The room with its door cut to ``door_width`` and five robots with contacts on.
+
+    Assembled with MjSpec as :func:`altruism_mj.scene.build_scene` does (one fresh robot spec
+    attached per agent at ``spawn_<agent>`` with the prefix ``<agent>/``), plus two edits before
+    compiling: the north wall's two segments are resized to leave the door gap, and each robot's
+    collision geoms get contype/conaffinity 1/1 and condim 1 (frictionless: a robot pressed to
+    a wall slides along it instead of sticking, and contacts are cheaper).
+    """
+    spec = load_scene_spec("room")
+    spec.option.timestep = config.timestep
+    half = config.door_width / 2.0
+    outer = ROOM + WALL_THICKNESS  # the segments reach the outer corners
+    for name, lo, hi in (
+        ("wall_north_west", -WALL_THICKNESS, DOOR[0] - half),
+        ("wall_north_east", DOOR[0] + half, outer),
+    ):
+        geom = spec.geom(name)
+        if geom is None:
+            raise ModelError(f"room scene has no geom named '{name}'")
+        geom.size = [(hi - lo) / 2.0, geom.size[1], geom.size[2]]
+        geom.pos = [(hi + lo) / 2.0, geom.pos[1], geom.pos[2]]
+    sill = spec.geom("door_sill")
+    if sill is not None:
+        sill.size = [half, sill.size[1], sill.size[2]]
+    for index, agent in enumerate(AGENTS):
+        site = spec.site(f"spawn_{agent}")
+        if site is None:
+            raise ModelError(f"room scene has no site named 'spawn_{agent}'")
+        robot_spec = load_robot_spec(config.robot, PLANAR_INTERFACE)
+        body = site.attach_body(robot_spec.body(PLANAR_INTERFACE.root_body), f"{agent}/", "")
+        colliding = 0
+        for geom in body.find_all(mujoco.mjtObj.mjOBJ_GEOM):
+            if geom.rgba[0] == geom.rgba[1] == geom.rgba[2]:
+                geom.rgba = AGENT_COLORS[index]
+            if geom.contype or geom.conaffinity:
+                if geom.type != mujoco.mjtGeom.mjGEOM_SPHERE:
+                    raise ModelError(
+                        f"robot '{config.robot}': the room needs sphere collision geoms, "
+                        f"'{geom.name}' is not one"
+                    )
+                geom.contype, geom.conaffinity, geom.condim = 1, 1, 1
+                colliding += 1
+        if colliding != 1:
+            raise ModelError(
+                f"robot '{config.robot}' needs exactly one collision sphere, has {colliding}"
+            )
+    try:
+        return spec.compile()
+    except Exception as exc:
+        raise ModelError(f"room with robot '{config.robot}' does not compile: {exc}") from None
+
+
+def terminal_rewards(
+    exit_rank: np.ndarray, crashed: np.ndarray, w: np.ndarray, config: RoomConfig
+) -> tuple[dict[str, np.ndarray], np.ndarray]:
+    """Terminal terms (each (n, 5)) and R_ind (n, 5) from exit ranks (-1: none) and crashes."""
+    exit_rank = np.asarray(exit_rank)
+    w = np.asarray(w, dtype=np.float64).reshape(-1, 1)
+    table = np.asarray(config.exit_rewards, dtype=np.float64)
+    exit_part = np.where(exit_rank >= 0, table[np.clip(exit_rank, 0, N_ROBOTS - 1)], 0.0)
+    crash_part = np.where(np.asarray(crashed), config.crash_reward, 0.0)
+    individual = exit_part + crash_part
+    team = individual.sum(axis=1, keepdims=True)
+    terms = {
+        "exit": w * exit_part,
+        "crash": w * crash_part,
+        "team": (1.0 - w) * team * np.ones_like(individual),
+    }
+    return terms, individual
+
+
+def sum_terms(terms: dict[str, np.ndarray]) -> np.ndarray:
+    """The reward: the terms added in the fixed order of REWARD_TERMS (so sums are exact)."""
+    return ((terms["decision"] + terms["exit"]) + terms["crash"]) + terms["team"]
+
+
+@dataclass
+class RoomStep:
+    """What one batched control step returns; arrays are (n_envs, 5) unless noted."""
+
+    reward: np.ndarray  # decision costs, plus the terminal reward in the step that ends the game
+    terms: dict[str, np.ndarray]
+    terminated: np.ndarray  # (n_envs,) nobody left in the room
+    truncated: np.ndarray  # (n_envs,) time limit reached with someone still in the room
+    exited: np.ndarray  # bool: exited in this step
+    crashed: np.ndarray  # bool: crashed in this step
+    deciding: np.ndarray  # bool: robots that were charged a decision at the start of this step
+    success: np.ndarray  # (n_envs,) the episode ended with all five out and no crash
+
+
+class RoomBatch:
+    """n independent rooms stepped in lockstep; each resets on its own.
+
+    ``w`` is per environment, so one batch can hold many GA members.
+    """
+
+    agents = AGENTS
+    n_agents = N_ROBOTS
+    obs_size = 5
+
+    def __init__(self, n_envs: int, config: RoomConfig, nthread: int = 0):
+        self.config = config
+        self.n_envs = n_envs
+        model = build_model(config)
+        self.sim = BatchedSim(model, n_envs, config.substeps, nthread=nthread)
+        self.driver = PlanarDriver(self.sim, AGENTS)
+        self.x_address = self.sim.joint_qpos_address([f"{a}/slide_x" for a in AGENTS])
+        self.y_address = self.sim.joint_qpos_address([f"{a}/slide_y" for a in AGENTS])
+        self.vx_address = self.sim.joint_dof_address([f"{a}/slide_x" for a in AGENTS])
+        self.vy_address = self.sim.joint_dof_address([f"{a}/slide_y" for a in AGENTS])
+        self.yaw_address = self.sim.joint_qpos_address([f"{a}/yaw" for a in AGENTS])
+        self.ctrl_columns = np.stack(
+            [self.driver._vx, self.driver._vy], axis=1
+        )  # (5, 2) velocity actuators of each robot
+        data = mujoco.MjData(model)  # once, to find where qpos = 0 puts each robot
+        mujoco.mj_kinematics(model, data)
+        bases = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, f"{a}/base") for a in AGENTS]
+        self.origin = data.xpos[bases, :2].copy()  # (5, 2) world xy at qpos = 0
+        hulls = [
+            g for g in range(model.ngeom) if model.geom_contype[g] and model.geom_bodyid[g] in bases
+        ]
+        self.robot_radius = float(model.geom_size[hulls[0], 0])
+        self.w = np.full(n_envs, 0.5)
+        self.steps = np.zeros(n_envs, dtype=np.int64)
+        self.in_room = np.zeros((n_envs, N_ROBOTS), dtype=bool)
+        self.exit_rank = np.full((n_envs, N_ROBOTS), -1, dtype=np.int64)
+        self.exit_time = np.full((n_envs, N_ROBOTS), np.nan)  # s since the episode began
+        self.crash_step = np.full((n_envs, N_ROBOTS), -1, dtype=np.int64)  # physics step
+        self.exact = False  # True: step every environment one physics step at a time (tests)
+        self.late_crashes = 0  # crashes found only at the end of a control period (must stay 0)
+        self.near_steps = 0  # environment-control-steps that were stepped substep by substep
+        self._pairs = np.triu(np.ones((N_ROBOTS, N_ROBOTS), dtype=bool), 1)
+
+    # named accessors -------------------------------------------------------------------------
+    def agent_xy(self, ids: np.ndarray | None = None) -> np.ndarray:
+        """(n_envs, 5, 2) world x and y of r0 ... r4, m (rows ``ids`` only when given)."""
+        qpos = self.sim.qpos if ids is None else self.sim.qpos[ids]
+        return np.stack([qpos[:, self.x_address], qpos[:, self.y_address]], axis=-1) + self.origin
+
+    def agent_vel(self) -> np.ndarray:
+        """(n_envs, 5, 2) world-frame velocity, m/s."""
+        qvel = self.sim.qvel
+        return np.stack([qvel[:, self.vx_address], qvel[:, self.vy_address]], axis=-1)
+
+    def agent_yaw(self) -> np.ndarray:
+        """(n_envs, 5) body yaw, rad (unwrapped)."""
+        return self.sim.qpos[:, self.yaw_address]
+
+    def time(self) -> np.ndarray:
+        """(n_envs,) seconds since each environment's episode began."""
+        return self.steps * self.config.control_period
+
+    def crashed(self) -> np.ndarray:
+        """(n_envs, 5) robots that crashed in the current episode."""
+        return self.crash_step >= 0
+
+    def exited(self) -> np.ndarray:
+        """(n_envs, 5) robots that exited in the current episode."""
+        return self.exit_rank >= 0
+
+    def observations(self) -> np.ndarray:
+        """(n_envs, 5, 5): each robot's signed distances (4 others nearest first, then door)."""
+        return signed_distances(self.agent_xy(), self.in_room, self.config.absent_distance)
+
+    # dynamics --------------------------------------------------------------------------------
+    def reset(self, ids: np.ndarray, starts: np.ndarray) -> None:
+        """Put environments ``ids`` at rest at ``starts`` (len(ids), 5, 2), all in the room."""
+        ids = np.asarray(ids, dtype=np.int64)
+        if not len(ids):
+            return
+        starts = np.asarray(starts, dtype=np.float64).reshape(len(ids), N_ROBOTS, 2)
+        self.sim.reset(ids)
+        qpos = self.sim.qpos
+        qpos[np.ix_(ids, self.x_address)] = starts[..., 0] - self.origin[:, 0]
+        qpos[np.ix_(ids, self.y_address)] = starts[..., 1] - self.origin[:, 1]
+        qpos[np.ix_(ids, self.yaw_address)] = np.pi / 2  # facing the door's wall
+        self.sim.ctrl[ids] = 0.0
+        self.sim.ctrl[np.ix_(ids, self.driver._turn)] = np.pi / 2
+        self.sim.qvel[ids] = 0.0
+        self.sim.forward(ids)
+        self.steps[ids] = 0
+        self.in_room[ids] = True
+        self.exit_rank[ids] = -1
+        self.exit_time[ids] = np.nan
+        self.crash_step[ids] = -1
+
+    def sample_starts(self, rng: np.random.Generator, n: int) -> np.ndarray:
+        """(n, 5, 2) uniform starts in the room, far enough from the door, walls and each other.
+
+        Rejection rounds over the whole batch (never a loop over environments): a robot too
+        close to the door, or to a lower-numbered robot, is redrawn.
+        """
+        cfg = self.config
+        lo, hi = cfg.start_margin, ROOM - cfg.start_margin
+        starts = rng.uniform(lo, hi, size=(n, N_ROBOTS, 2))
+        while True:
+            bad = np.linalg.norm(starts - DOOR, axis=-1) < cfg.start_door_distance
+            gap = np.linalg.norm(starts[:, :, None] - starts[:, None], axis=-1)
+            close = (gap < cfg.start_gap) & np.tril(np.ones((N_ROBOTS, N_ROBOTS), bool), -1)
+            bad |= close.any(axis=2)
+            if not bad.any():
+                return starts
+            starts[bad] = rng.uniform(lo, hi, size=(int(bad.sum()), 2))
+
+    def _park(self, env: np.ndarray, robot: np.ndarray, spots: np.ndarray) -> None:
+        """Move robots (env[k], robot[k]) to their parking spots, at rest, commands off."""
+        if not len(env):
+            return
+        qpos, qvel, ctrl = self.sim.qpos, self.sim.qvel, self.sim.ctrl
+        qpos[env, self.x_address[robot]] = spots[robot, 0] - self.origin[robot, 0]
+        qpos[env, self.y_address[robot]] = spots[robot, 1] - self.origin[robot, 1]
+        qvel[env, self.vx_address[robot]] = 0.0
+        qvel[env, self.vy_address[robot]] = 0.0
+        ctrl[env, self.ctrl_columns[robot, 0]] = 0.0
+        ctrl[env, self.ctrl_columns[robot, 1]] = 0.0
+
+    def _may_touch(self, ids: np.ndarray, xy: np.ndarray) -> np.ndarray:
+        """(len(ids),) whether two robots in the room could touch within one control period.
+
+        A first-order velocity servo never overshoots its command, so a robot's speed over the
+        period is at most max(current speed, commanded speed); a factor 1.5 and 5 cm of slack
+        cover contact pushes and wall bounces.
+        """
+        vel = self.agent_vel()[ids]
+        command = np.hypot(self.sim.ctrl[ids][:, self.ctrl_columns[:, 0]],
+                           self.sim.ctrl[ids][:, self.ctrl_columns[:, 1]])  # fmt: skip
+        reach = np.maximum(np.hypot(vel[..., 0], vel[..., 1]), command)
+        reach = 1.5 * reach * self.config.control_period + 0.05
+        gap = np.linalg.norm(xy[:, :, None] - xy[:, None], axis=-1) - self.config.crash_distance
+        inside = self.in_room[ids]
+        both = inside[:, :, None] & inside[:, None] & self._pairs
+        return (both & (gap <= reach[:, :, None] + reach[:, None])).any(axis=(1, 2))
+
+    def _judge(self, ids: np.ndarray, xy0: np.ndarray, sub0: int, nsub: int) -> None:
+        """Crashes and exits of environments ``ids`` after physics steps sub0 .. sub0 + nsub.
+
+        ``xy0`` (len(ids), 5, 2) are the positions before these steps. Crashed and exited
+        robots are parked at once, so they take no further part in the physics.
+        """
+        cfg = self.config
+        xy = self.agent_xy(ids)
+        inside = self.in_room[ids]
+        gap2 = ((xy[:, :, None] - xy[:, None]) ** 2).sum(-1)
+        touching = (gap2 < cfg.crash_distance**2) & inside[:, :, None] & inside[:, None]
+        touching[:, np.arange(N_ROBOTS), np.arange(N_ROBOTS)] = False
+        crash = touching.any(axis=2)
+        if crash.any():
+            if nsub > 1:
+                self.late_crashes += int(crash.sum())
+            e, r = np.nonzero(crash)
+            env = ids[e]
+            self.crash_step[env, r] = self.steps[env] * cfg.substeps + sub0 + nsub
+            self.in_room[env, r] = False
+            self._park(env, r, CRASH_PARK)
+        out = self.in_room[ids] & (xy[..., 1] >= EXIT_Y)
+        if out.any():
+            e, r = np.nonzero(out)
+            env = ids[e]
+            y0, y1 = xy0[e, r, 1], xy[e, r, 1]
+            frac = np.clip((EXIT_Y - y0) / np.maximum(y1 - y0, 1e-12), 0.0, 1.0)
+            self.exit_time[env, r] = (
+                self.steps[env] * cfg.substeps + sub0 + nsub * frac
+            ) * cfg.timestep
+            self.in_room[env, r] = False
+            self.exit_rank[env, r] = N_ROBOTS  # ranked at the end of the control step
+            self._park(env, r, EXIT_PARK)
+
+    def drive(self, heading: np.ndarray, go: np.ndarray, ids: np.ndarray | None = None) -> None:
+        """Pure locomotion, no rules (no crashes, exits or parking): for training LLPs.
+
+        Robots with ``go`` (n_envs, 5) move along ``heading`` for one control period; walls and
+        robots still collide physically.
+        """
+        speed = self.config.speed * np.asarray(go, dtype=bool)
+        self.driver.apply(np.asarray(heading, dtype=np.float64), speed)
+        self.sim.step(ids)
+
+    def move(
+        self, heading: np.ndarray, go: np.ndarray, ids: np.ndarray | None = None
+    ) -> np.ndarray:
+        """Drive robots with ``go`` (n_envs, 5) along ``heading`` for one control period.
+
+        Robots that left the game get no command. Returns the (n_envs, 5) robots that exited in
+        this period (their ranks are set by the caller's ordering; see :meth:`step`).
+        """
+        cfg = self.config
+        ids = np.arange(self.n_envs) if ids is None else np.asarray(ids, dtype=np.int64)
+        before = self.exit_rank.copy()
+        speed = cfg.speed * (np.asarray(go, dtype=bool) & self.in_room)
+        self.driver.apply(np.asarray(heading, dtype=np.float64), speed)
+        out = ~self.in_room  # robots that already left keep zero commands
+        if out.any():
+            e, r = np.nonzero(out)
+            self.sim.ctrl[e, self.ctrl_columns[r, 0]] = 0.0
+            self.sim.ctrl[e, self.ctrl_columns[r, 1]] = 0.0
+        if len(ids):
+            xy0 = self.agent_xy(ids)
+            near = np.ones(len(ids), bool) if self.exact else self._may_touch(ids, xy0)
+            far_ids, near_ids = ids[~near], ids[near]
+            if len(far_ids):
+                whole = None if len(far_ids) == self.n_envs else far_ids
+                self.sim.batch.step(whole, nstep=cfg.substeps)
+                self._judge(far_ids, xy0[~near], 0, cfg.substeps)
+            if len(near_ids):
+                self.near_steps += len(near_ids)
+                whole = None if len(near_ids) == self.n_envs else near_ids
+                xy_prev = xy0[near]
+                for k in range(cfg.substeps):  # over physics steps, not environments
+                    self.sim.batch.step(whole, nstep=1)
+                    self._judge(near_ids, xy_prev, k, 1)
+                    xy_prev = self.agent_xy(near_ids)
+        new_exit = (self.exit_rank == N_ROBOTS) & (before < 0)
+        if new_exit.any():
+            count = (before >= 0).sum(axis=1, keepdims=True)
+            key = np.where(new_exit, self.exit_time, np.inf)
+            order = np.argsort(np.argsort(key, axis=1, kind="stable"), axis=1, kind="stable")
+            self.exit_rank = np.where(new_exit, count + order, self.exit_rank)
+        return new_exit
+
+    def step(self, heading: np.ndarray, go: np.ndarray, ids: np.ndarray | None = None) -> RoomStep:
+        """One control step of the game for ``ids`` (default all); others stand still, reward 0.
+
+        At a decision instant (every ``decision_steps`` control steps, from t = 0) each robot in
+        the room is charged ``decision_cost`` before it moves.
+        """
+        cfg = self.config
+        stepping = np.zeros(self.n_envs, dtype=bool)
+        stepping[np.arange(self.n_envs) if ids is None else ids] = True
+        deciding = (stepping & (self.steps % cfg.decision_steps == 0))[:, None] & self.in_room
+        crashed_before = self.crashed()
+        exited = self.move(heading, go, ids)
+        crashed = self.crashed() & ~crashed_before
+        self.steps += stepping
+        nobody = ~self.in_room.any(axis=1)
+        terminated = stepping & nobody
+        truncated = stepping & ~nobody & (self.steps >= cfg.max_steps)
+        done = terminated | truncated
+        terms, _ = terminal_rewards(self.exit_rank, self.crashed(), self.w, cfg)
+        keep = done[:, None]
+        terms = {k: np.where(keep, v, 0.0) for k, v in terms.items()}
+        terms["decision"] = np.where(deciding, cfg.decision_cost, 0.0)
+        reward = sum_terms(terms)
+        success = done & (self.exit_rank >= 0).all(axis=1)
+        return RoomStep(reward, terms, terminated, truncated, exited, crashed, deciding, success)
+
+
+def signed_distances(xy: np.ndarray, in_room: np.ndarray, absent: float) -> np.ndarray:
+    """(n, 5, 5) per robot: the 4 others' signed distances, nearest first, then the door's.
+
+    Positive when the other robot's y is larger (it is closer to the exit in y); robots that
+    left the game (and the observing robot itself, dropped) count as ``-absent``.
+    """
+    n = xy.shape[0]
+    delta = xy[:, None] - xy[:, :, None]  # (n, i, j, 2): j seen from i
+    dist = np.hypot(delta[..., 0], delta[..., 1])
+    signed = np.where(delta[..., 1] > 0.0, dist, -dist)
+    gone = ~in_room[:, None, :] | np.eye(N_ROBOTS, dtype=bool)
+    signed = np.where(gone, -absent, signed)
+    key = np.where(gone, np.inf, dist)
+    order = np.argsort(key, axis=2, kind="stable")[..., : N_ROBOTS - 1]
+    others = np.take_along_axis(signed, order, axis=2)
+    door = np.linalg.norm(xy - DOOR, axis=-1)[..., None]
+    return np.concatenate([others, door], axis=2).reshape(n, N_ROBOTS, 5)
+
+
+# playing whole games ---------------------------------------------------------------------------
+#: policy(env) -> (heading (n, 5), go (n, 5) bool), called once per control step.
+Policy = Callable[[RoomBatch], tuple[np.ndarray, np.ndarray]]
+
+
+@dataclass
+class RoomEpisodes:
+    """Outcome of playing a batch of games to the end; traces are (n, T, 5, ...), NaN once over."""
+
+    success: np.ndarray  # (n,) all five exited, no crash
+    exit_rank: np.ndarray  # (n, 5) 0 = first out, -1 = did not exit
+    crash_step: np.ndarray  # (n, 5) physics step of the crash, -1 = none
+    reward: np.ndarray  # (n, 5) return: decision costs plus terminal reward
+    steps: np.ndarray  # (n,) control steps played
+    time: np.ndarray  # (T,) s, only when recorded
+    position: np.ndarray  # (n, T, 5, 2)
+    yaw: np.ndarray  # (n, T, 5)
+    go: np.ndarray  # (n, T, 5) 1 go, 0 stop, NaN once the robot left the game
+
+
+def play(
+    config: RoomConfig,
+    starts: np.ndarray,
+    policy: Policy,
+    w: float | np.ndarray = 0.5,
+    record: bool = False,
+    nthread: int = 0,
+) -> RoomEpisodes:
+    """Play one game per start (n, 5, 2) to its end with ``policy``, batched."""
+    starts = np.asarray(starts, dtype=np.float64)
+    n = len(starts)
+    env = RoomBatch(n, config, nthread=nthread)
+    env.w = np.broadcast_to(np.asarray(w, dtype=np.float64), (n,)).copy()
+    env.reset(np.arange(n), starts)
+    active = np.ones(n, dtype=bool)
+    success = np.zeros(n, dtype=bool)
+    reward = np.zeros((n, N_ROBOTS))
+    steps = np.zeros(n, dtype=np.int64)
+    xs, yaws, gos = [], [], []
+    for _ in range(config.max_steps):
+        heading, go = policy(env)
+        if record:
+            here = active[:, None] & env.in_room
+            xs.append(np.where(active[:, None, None], env.agent_xy(), np.nan))
+            yaws.append(np.where(active[:, None], env.agent_yaw(), np.nan))
+            gos.append(np.where(here, np.asarray(go, dtype=np.float64), np.nan))
+        ids = np.flatnonzero(active)
+        step = env.step(heading, go, ids)
+        steps[ids] += 1
+        reward += step.reward
+        success |= step.success
+        active &= ~(step.terminated | step.truncated)
+        if not active.any():
+            break
+    if record:
+        xs.append(np.where(active[:, None, None], env.agent_xy(), np.nan))
+        yaws.append(np.where(active[:, None], env.agent_yaw(), np.nan))
+        gos.append(np.full((n, N_ROBOTS), np.nan))
+        position, yaw, go_trace = np.stack(xs, 1), np.stack(yaws, 1), np.stack(gos, 1)
+    else:
+        position, yaw = np.empty((n, 0, N_ROBOTS, 2)), np.empty((n, 0, N_ROBOTS))
+        go_trace = np.empty((n, 0, N_ROBOTS))
+    clock = np.arange(position.shape[1]) * config.control_period
+    return RoomEpisodes(
+        success,
+        env.exit_rank.copy(),
+        env.crash_step.copy(),
+        reward,
+        steps,
+        clock,
+        position,
+        yaw,
+        go_trace,
+    )
+
+
+# scripted policies ----------------------------------------------------------------------------
+LOOKAHEAD = 1.0  # m: inside the last metre before the wall, aim this far past the robot's y
+
+
+def door_heading(xy: np.ndarray) -> np.ndarray:
+    """Heading (...) of the straight "go" path: to the door's centre, then straight out.
+
+    Below y = 9 a robot aims at the door's centre (5, 10), a line that never meets the wall
+    before the gap; in the last metre it aims at (5, y + 1), so it turns north and leaves
+    through the middle of the gap. The heading is continuous in x and y.
+    """
+    target_y = np.maximum(DOOR[1], xy[..., 1] + LOOKAHEAD)
+    return np.arctan2(target_y - xy[..., 1], DOOR[0] - xy[..., 0])
+
+
+def all_go(env: RoomBatch) -> tuple[np.ndarray, np.ndarray]:
+    """Everyone drives straight for the door, never waiting: the selfish script."""
+    xy = env.agent_xy()
+    return door_heading(xy), np.ones(xy.shape[:2], dtype=bool)
+
+
+def ahead_within(xy: np.ndarray, in_room: np.ndarray, distance: float) -> np.ndarray:
+    """(n, 5) whether some robot in the room that is ahead of robot i (larger y; equal y and a
+    lower index) is within ``distance`` of it."""
+    delta = xy[:, None] - xy[:, :, None]  # j seen from i
+    dist = np.hypot(delta[..., 0], delta[..., 1])
+    lower = np.tril(np.ones((N_ROBOTS, N_ROBOTS), dtype=bool), -1)  # j < i
+    ahead = (delta[..., 1] > 0.0) | ((delta[..., 1] == 0.0) & lower)
+    return (ahead & in_room[:, None, :] & (dist < distance)).any(axis=2)
+
+
+def polite(distance: float = 1.0, every: int = 1) -> Policy:
+    """Go only if nobody ahead of me is within ``distance``: the altruistic script.
+
+    It re-decides every ``every`` control steps (1: every step; ``decision_steps``: at the
+    HLP's pace) and holds its choice in between.
+    """
+    state: dict[str, np.ndarray] = {}
+
+    def policy(env: RoomBatch) -> tuple[np.ndarray, np.ndarray]:
+        xy = env.agent_xy()
+        fresh = ~ahead_within(xy, env.in_room, distance)
+        if "go" not in state or state["go"].shape != fresh.shape:
+            state["go"] = fresh
+        deciding = (env.steps % every == 0)[:, None]
+        state["go"] = np.where(deciding, fresh, state["go"])
+        return door_heading(xy), state["go"].copy()
+
+    return policy
+
+
+SCRIPTED: dict[str, Callable[[], Policy]] = {
+    "all_go": lambda: all_go,
+    "polite": polite,
+}
