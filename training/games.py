@@ -94,6 +94,7 @@ def _ensure_builtin() -> None:
             )
         )
     if "room" not in _REGISTRY:
+        from altruism_mj.games import room as room_game
         from training import room, room_report
 
         register(
@@ -106,6 +107,7 @@ def _ensure_builtin() -> None:
                 evaluate=room.evaluate,
                 report=room_report.plot_test_game,
                 replay=room.replay,
+                build_model=room_game.build_model,
             )
         )
 

@@ -34,7 +34,7 @@ from altruism_mj.games.stag_hunt import (
 )
 from altruism_mj.models import model_path
 from altruism_mj.testsets import STAG_HUNT_VERSION, stag_hunt_tests
-from training.config import GAConfig, TrainConfig
+from training.config import GAConfig, RepeatConfig, TrainConfig
 from training.fuzzy import FuzzyGrid
 from training.hierarchical import (
     HighLevelPolicy,
@@ -85,6 +85,7 @@ class StagHuntExperiment:
     hyper: StagHuntHyper = field(default_factory=StagHuntHyper)
     train: TrainConfig = field(default_factory=TrainConfig)
     ga: GAConfig = field(default_factory=lambda: GAConfig(genes={g: (0.0, 1.0) for g in GENES}))
+    repeat: RepeatConfig = field(default_factory=RepeatConfig)
     test_version: int = setting(STAG_HUNT_VERSION, "version of the fixed test set", lo=1)
 
 
