@@ -12,16 +12,19 @@ from altruism_mj.errors import ConfigError
 NAMES = envs.registered()
 
 
+def _random_action(space, rng):
+    if hasattr(space, "n"):  # Discrete
+        return int(rng.integers(space.n))
+    return rng.uniform(-1, 1, space.shape) * space.high
+
+
 def rollout(env, seed: int, steps: int = 400):
     """Actions from a seeded stream; returns every observation, reward and info."""
     rng = np.random.default_rng(seed)
     obs, _ = env.reset(seed=seed)
     trace = [obs]
     for _ in range(steps):
-        actions = {
-            a: rng.uniform(-1, 1, env.action_space(a).shape) * env.action_space(a).high
-            for a in env.agents
-        }
+        actions = {a: _random_action(env.action_space(a), rng) for a in env.agents}
         obs, rewards, _, _, infos = env.step(actions)
         trace.append((obs, rewards, infos))
         if not env.agents:
@@ -114,3 +117,13 @@ def test_stag_hunt_env_pays_the_terminal_rewards():
         )
     assert all(info["committed"] == 2 for info in infos.values())
     assert rewards == {a: 0.5 * 4 + 0.5 * 12 for a in ("nora", "jean", "ivan")}
+
+
+def test_room_env_all_go_crashes_a_test_game():
+    env = envs.make("room-v0")
+    env.reset(options={"test": 0})
+    infos = {}
+    while env.agents:
+        _, _, _, _, infos = env.step(dict.fromkeys(env.agents, 1))
+    assert any(info["crashed"] for info in infos.values())
+    assert not infos["r0"]["success"]

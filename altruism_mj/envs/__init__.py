@@ -104,3 +104,7 @@ def _ensure_builtin() -> None:
         from altruism_mj.envs.stag_hunt_env import StagHuntEnv
 
         register("stag_hunt", StagHuntEnv, 0, "Markov Stag Hunt: two on the stag, one on berries")
+    if "room" not in _REGISTRY:
+        from altruism_mj.envs.room_env import RoomEnv
+
+        register("room", RoomEnv, 0, "Leaving a Room: five robots, one door, no crashes")
