@@ -95,9 +95,14 @@ def plot_decisions(exp, rollout, test: int, path: Path, run: int = 0) -> str:
 
 
 def plot_test_game(exp, rollout, test: int, out_dir: Path, run: int = 0) -> list[str]:
-    """Write ``test_<K>_paths.png`` and ``test_<K>_decisions.png`` for one recorded test game."""
+    """Write ``test_<K>_paths.png``, ``test_<K>_decisions.png`` and ``test_<K>_frames.png``."""
+    from training.frames import frames_strip
+    from training.room import replay
+
     out_dir = Path(out_dir)
+    model, times, qpos = replay(exp, rollout, test, run)
     return [
         plot_paths(exp, rollout, test, out_dir / f"test_{test}_paths.png", run),
         plot_decisions(exp, rollout, test, out_dir / f"test_{test}_decisions.png", run),
+        frames_strip(model, times, qpos, out_dir / f"test_{test}_frames.png", count=5),
     ]
