@@ -261,6 +261,9 @@ def train(
     )
     run_of_env = np.repeat(np.arange(runs), per_run)
     hlp = HighLevelPolicy(facl, np.repeat(run_of_env, N_ROBOTS))  # slot = 5 * env + robot
+    hlp.describe = lambda slots: "; ".join(
+        f"run {r} (genes {dict(genes[r])})" for r in sorted({int(hlp.learner[s]) for s in slots})
+    )
 
     streams = [np.random.default_rng(s) for s in seeds]
     starts = np.stack([env.sample_starts(rng, episodes) for rng in streams])  # (R, E, 5, 2)
