@@ -29,7 +29,22 @@ class BatchedSim:
         self.qpos = self.batch.bind("qpos")
         self.qvel = self.batch.bind("qvel")
         self.ctrl = self.batch.bind("ctrl")
-        self._all = np.arange(n_envs)
+        #: the (n, nstate) state rows; qpos, qvel and ctrl are views of parts of them
+        self.state = self.batch.state
+
+    def state_columns(self, field: str, addresses: Sequence[int] | np.ndarray) -> np.ndarray:
+        """Columns of :attr:`state` holding ``field[addresses]``, for one gather of many fields.
+
+        ``field`` is one of the bound state fields (``"qpos"``, ``"qvel"``, ``"ctrl"``).
+        """
+        view = {"qpos": self.qpos, "qvel": self.qvel, "ctrl": self.ctrl}[field]
+        offset, rest = divmod(view.ctypes.data - self.state.ctypes.data, view.itemsize)
+        addresses = np.asarray(addresses, dtype=np.int64)
+        if rest or view.strides != self.state.strides or offset < 0:
+            raise ModelError(f"'{field}' is not a view of the batch's state rows")
+        if ((addresses < 0) | (addresses >= view.shape[1])).any():
+            raise ModelError(f"address out of range for '{field}' of size {view.shape[1]}")
+        return offset + addresses
 
     def joint_qpos_address(self, names: Sequence[str]) -> np.ndarray:
         return np.array(
@@ -62,9 +77,13 @@ class BatchedSim:
             self.batch.forward(ids)
 
     def step(self, ids: np.ndarray | None = None) -> None:
-        """Advance the given simulations (default all) by one control period."""
-        if ids is None:
-            self.batch.step(self._all, nstep=self.substeps)
+        """Advance the given simulations (default all) by one control period.
+
+        ``ids`` are sorted and unique, so all of them is passed as None: the batch then skips
+        validating them, which costs more than stepping a few cheap simulations.
+        """
+        if ids is None or len(ids) == self.n_envs:
+            self.batch.step(None, nstep=self.substeps)
         elif len(ids):
             self.batch.step(ids, nstep=self.substeps)
 

@@ -1,4 +1,4 @@
-"""The ``altruism-mj`` command line: train, evaluate, render, report, tune.
+"""The ``altruism-mj`` command line: train, evaluate, render, report, tune, bench.
 
 Bad input (unknown keys, out-of-range values, missing files, malformed MJCF) ends with one line
 naming the problem and exit status 2; ``--debug`` shows the traceback instead.
@@ -111,6 +111,33 @@ def build_parser() -> argparse.ArgumentParser:
     _common(p)
     _executor_args(p)
     p.add_argument("--resume", help="continue the run in this folder")
+
+    p = sub.add_parser(
+        "bench", help="training throughput against the physics limit and a naive baseline"
+    )
+    p.add_argument("--games", nargs="+", default=None, help="games to bench (default: all)")
+    p.add_argument(
+        "--batch", type=int, default=None, help="runs per batch (default: each game's GA batch)"
+    )
+    p.add_argument("--seconds", type=float, default=10.0, help="seconds per measurement")
+    p.add_argument(
+        "--workers", type=int, default=None, help="processes and threads (default: all cores)"
+    )
+    p.add_argument("--json", default=None, metavar="FILE", help="also write the report as JSON")
+    p.add_argument(
+        "--config",
+        action="append",
+        default=[],
+        metavar="GAME=PATH",
+        help="a game's quick config (default: configs/GAME/quick.toml)",
+    )
+    p.add_argument(
+        "--paper-config",
+        action="append",
+        default=[],
+        metavar="GAME=PATH",
+        help="a game's paper config, for the projection (default: configs/GAME/paper.toml)",
+    )
     return parser
 
 
@@ -146,6 +173,10 @@ def main(argv: Sequence[str] | None = None) -> int:
             from training.tune import tune_command
 
             return tune_command(args)
+        if args.command == "bench":
+            from training.bench import bench_command
+
+            return bench_command(args)
     except AltruismError as exc:
         if args.debug:
             raise

@@ -3,10 +3,17 @@
 Each learner l owns an actor row ``w[l]`` and a critic row ``z[l]`` over the rule grid, and its
 own gamma and sigma. All operations touch only the 2^n rules that fired, through flat indices
 ``l * n_rules + rule``; within one call every (learner, rule) pair is distinct, so a plain
-fancy-indexed ``+=`` is exact (no ``np.add.at`` needed).
+fancy-indexed add is exact (no ``np.add.at`` needed).
+
+Speed: a training calls these once per control step, on small arrays, so the cost is the
+number of numpy calls. The actor and critic are the two halves of one ``(2, n_learners,
+n_rules)`` table, so :meth:`FACL.act` reads both at the rules that fired in one gather and
+:meth:`FACL.learn` writes both back in one scatter. :meth:`FACL.update` is the plain form.
 """
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 
@@ -24,6 +31,10 @@ def check_finite(values: np.ndarray, step: int, describe, what: str) -> None:
     fault) and the TD error catches a NaN or Inf in states, rewards and both weight tables,
     since each of them flows into one of the two within the step.
     """
+    # The sum is finite whenever every value is, so the common case is one numpy call; a sum
+    # that overflows falls through to the exact check, which then finds nothing to report.
+    if math.isfinite(np.add.reduce(values, axis=None)):
+        return
     bad = ~np.isfinite(values)
     if bad.any():
         learners = np.flatnonzero(bad)
@@ -51,8 +62,11 @@ class FACL:
         self.alpha = float(alpha)
         self.beta = float(beta)
         self.output_limits = output_limits
-        self.actor = np.zeros((n_learners, grid.n_rules))
-        self.critic = np.zeros((n_learners, grid.n_rules))
+        # actor and critic are views of one table (see the module docstring); assigning a new
+        # array to either is allowed, and then act() and learn() use the plain path
+        self._tables = np.zeros((2, n_learners, grid.n_rules))
+        self._views = (self._tables[0], self._tables[1])
+        self.actor, self.critic = self._views
         self._row_offset = (np.arange(n_learners) * grid.n_rules)[:, None]
 
     def flat_index(self, index: np.ndarray) -> np.ndarray:
@@ -61,16 +75,66 @@ class FACL:
 
     def actor_output(self, flat: np.ndarray, strength: np.ndarray) -> np.ndarray:
         """Greedy output u = sum_l phi_l w_l, clipped to the output limits. (n_learners,)"""
-        u = (self.actor.ravel()[flat] * strength).sum(axis=1)
-        return np.clip(u, *self.output_limits)
+        u = np.add.reduce(self.actor.ravel()[flat] * strength, axis=1)
+        return self.clip(u)
 
     def value(self, flat: np.ndarray, strength: np.ndarray) -> np.ndarray:
         """Critic V(s) = sum_l phi_l z_l. (n_learners,)"""
-        return (self.critic.ravel()[flat] * strength).sum(axis=1)
+        return np.add.reduce(self.critic.ravel()[flat] * strength, axis=1)
 
     def explore(self, u: np.ndarray, standard_normal: np.ndarray) -> np.ndarray:
         """Action taken in training: u' = u + N(0, sigma), clipped to what the actuator accepts."""
-        return np.clip(u + self.sigma * standard_normal, *self.output_limits)
+        return self.clip(u + self.sigma * standard_normal)
+
+    def clip(self, u: np.ndarray) -> np.ndarray:
+        """``np.clip(u, *output_limits)`` as two ufunc calls (a third of its call overhead)."""
+        lo, hi = self.output_limits
+        out = np.maximum(u, lo)
+        return np.minimum(out, hi, out=out)
+
+    def act(
+        self, flat: np.ndarray, strength: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+        """Greedy output u and value V(s), and the weights read, for :meth:`learn`.
+
+        The same numbers as :meth:`actor_output` and :meth:`value`, from one gather of both
+        tables. ``weights`` is ``(2, n_learners, 2^n)`` (actor, critic at the fired rules), or
+        None when a table was replaced and the plain path ran.
+        """
+        if self.actor is not self._views[0] or self.critic is not self._views[1]:
+            return self.actor_output(flat, strength), self.value(flat, strength), None
+        # take, not [:, flat]: that result is not C-ordered, and the sums below must run over
+        # contiguous rows to add in the same order as actor_output and value do
+        weights = self._tables.reshape(2, -1).take(flat, axis=1)
+        u_and_v = np.add.reduce(weights * strength, axis=-1)
+        return self.clip(u_and_v[0]), u_and_v[1], weights
+
+    def learn(
+        self,
+        flat: np.ndarray,
+        strength: np.ndarray,
+        value: np.ndarray,
+        weights: np.ndarray | None,
+        reward: np.ndarray,
+        value_next: np.ndarray,
+        exploration: np.ndarray,
+        learning: np.ndarray | None = None,
+    ) -> np.ndarray:
+        """:meth:`update` for a transition whose ``value`` and ``weights`` came from :meth:`act`.
+
+        No update may run between that ``act`` and this call (the weights read must still be
+        the current ones). The arithmetic is that of :meth:`update`; returns delta.
+        """
+        if weights is None:
+            return self.update(flat, strength, reward, value_next, exploration, learning)
+        delta = reward + self.gamma * value_next - value
+        if learning is not None:
+            delta = np.where(learning, delta, 0.0)
+        step = np.empty((2, self.n_learners, 1))
+        np.multiply(self.beta * delta, exploration, out=step[0, :, 0])
+        np.multiply(self.alpha, delta, out=step[1, :, 0])
+        self._tables.reshape(2, -1)[:, flat] = weights + step * strength
+        return delta
 
     def update(
         self,
@@ -90,6 +154,6 @@ class FACL:
         if learning is not None:
             delta = np.where(learning, delta, 0.0)
         critic, actor = self.critic.ravel(), self.actor.ravel()
-        critic[flat] += (self.alpha * delta)[:, None] * strength
-        actor[flat] += (self.beta * delta * exploration)[:, None] * strength
+        critic[flat] = critic[flat] + (self.alpha * delta)[:, None] * strength
+        actor[flat] = actor[flat] + (self.beta * delta * exploration)[:, None] * strength
         return delta

@@ -35,20 +35,31 @@ class FuzzyGrid:
         self._bits = ((np.arange(self.n_fired)[:, None] >> np.arange(n_inputs)) & 1).astype(bool)
         self._scale = (self.counts - 1) / (self.hi - self.lo)
         self._offsets = (self._bits * self.strides).sum(axis=1)  # (2^n,)
+        self._top = self.counts - 2
+        # strength of corner c is the product over inputs i of column i + n * bit_i(c) of
+        # [1 - upper_weight, upper_weight]; laid out (n_inputs, 2^n) for the product below
+        self._columns = np.ascontiguousarray((np.arange(n_inputs) + n_inputs * self._bits).T)
 
     def fire(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Firing of the 2^n active rules for inputs ``x`` (..., n_inputs).
 
         Returns ``index`` (..., 2^n) int64 and ``strength`` (..., 2^n) summing to 1.
         """
-        t = (np.clip(x, self.lo, self.hi) - self.lo) * self._scale
-        lower = np.minimum(t.astype(np.int64), self.counts - 2)
+        # One numpy call per line, on small arrays: this runs once per control step of every
+        # training, so its cost is the number of calls. The arithmetic (clip, shift, scale,
+        # and the product over inputs taken in input order) is that of the SPEC formula.
+        t = np.maximum(x, self.lo)
+        np.minimum(t, self.hi, out=t)
+        t -= self.lo
+        t *= self._scale
+        lower = np.minimum(t.astype(np.int64), self._top)
         upper_weight = t - lower  # membership of the upper MF, in [0, 1]
-        base = (lower * self.strides).sum(axis=-1, keepdims=True)
-        index = base + self._offsets
-        strength = np.where(
-            self._bits, upper_weight[..., None, :], 1.0 - upper_weight[..., None, :]
-        ).prod(axis=-1)
+        index = (lower @ self.strides)[..., None] + self._offsets
+        factors = np.concatenate((1.0 - upper_weight, upper_weight), axis=-1)
+        corners = factors.take(self._columns, axis=-1)  # (..., n_inputs, 2^n)
+        strength = corners[..., 0, :].copy()
+        for i in range(1, self.n_inputs):  # over inputs (n <= 6), never over rules
+            strength *= corners[..., i, :]
         return index, strength
 
 

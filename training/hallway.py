@@ -124,14 +124,16 @@ def train(
     )
     streams = [np.random.default_rng(s) for s in seeds]
     starts = np.stack([env.sample_starts(rng, episodes) for rng in streams])  # (runs, episodes, 2)
-    noise = np.empty((runs, NOISE_BLOCK, 2))
+    noise = np.empty((NOISE_BLOCK, runs, 2))  # step-major: one step's noise is contiguous
     noise_pos = NOISE_BLOCK
 
     episode = np.zeros(runs, dtype=np.int64)
     together = np.zeros((runs, episodes), dtype=bool)
     episode_steps = np.zeros((runs, episodes), dtype=np.int64)
     active = np.ones(runs, dtype=bool)
+    n_active = runs
     all_runs = np.arange(runs)
+    substeps = env.sim.substeps
     env.reset(all_runs, starts[:, 0])
     flat, strength = _fire(grid, facl, env)
     env_steps = 0
@@ -143,29 +145,41 @@ def train(
             f"run {r} (genes {dict(genes[r])}, episode {episode[r]})" for r in runs_hit
         )
 
-    while active.any():
+    # The hot loop: one control step of every active run per pass, a few dozen numpy calls on
+    # (runs, 2) arrays. While every run is active (all but the last episodes), the masks are
+    # skipped (None): they would select everything.
+    ids = learning = None
+    while n_active:
         if noise_pos == NOISE_BLOCK:
             for r, rng in enumerate(streams):  # once per NOISE_BLOCK steps, not per step
-                noise[r] = rng.standard_normal((NOISE_BLOCK, 2))
+                noise[:, r] = rng.standard_normal((NOISE_BLOCK, 2))
             noise_pos = 0
-        u = facl.actor_output(flat, strength)
-        u_taken = facl.explore(u, noise[:, noise_pos].ravel())
+        u, value, weights = facl.act(flat, strength)
+        u_taken = facl.explore(u, noise[noise_pos].reshape(-1))
         noise_pos += 1
         check_finite(u_taken, control_step, describe, "action")  # before MuJoCo sees it
-        ids = all_runs[active]
         step = env.step(u_taken.reshape(runs, 2), ids)
-        env_steps += len(ids) * env.sim.substeps
+        env_steps += n_active * substeps
         flat_next, strength_next = _fire(grid, facl, env)
-        terminal = np.repeat(step.terminated, 2)
-        value_next = np.where(terminal, 0.0, facl.value(flat_next, strength_next))
-        delta = facl.update(
-            flat, strength, step.reward.ravel(), value_next, u_taken - u, np.repeat(active, 2)
+        value_next = facl.value(flat_next, strength_next)
+        done = step.terminated | step.truncated
+        any_done = np.count_nonzero(done) > 0
+        if any_done:  # V(s') = 0 for terminal transitions
+            value_next = np.where(np.repeat(step.terminated, 2), 0.0, value_next)
+        delta = facl.learn(
+            flat,
+            strength,
+            value,
+            weights,
+            step.reward.reshape(-1),
+            value_next,
+            u_taken - u,
+            learning,
         )
         check_finite(delta, control_step, describe, "TD error")
         control_step += 1
 
-        done = step.terminated | step.truncated
-        if done.any():
+        if any_done:
             finished = np.flatnonzero(done)
             together[finished, episode[finished]] = step.together[finished]
             episode_steps[finished, episode[finished]] = env.steps[finished]
@@ -174,9 +188,16 @@ def train(
                 progress(len(finished))
             active &= episode < episodes
             restart = finished[episode[finished] < episodes]
+            if len(restart) < len(finished):  # some runs are done: mask them from now on
+                n_active = int(active.sum())
+                ids = all_runs[active]
+                learning = np.repeat(active, 2)
             if len(restart):
                 env.reset(restart, starts[restart, episode[restart]])
-                flat_next, strength_next = _fire(grid, facl, env)
+                rows = (2 * restart[:, None] + np.arange(2)).reshape(-1)
+                index, strength_rows = grid.fire(env.observations()[restart].reshape(-1, 4))
+                flat_next[rows] = index + rows[:, None] * grid.n_rules  # only they moved
+                strength_next[rows] = strength_rows
         flat, strength = flat_next, strength_next
 
     return TrainedHallway(

@@ -116,7 +116,17 @@ class HallwayBatch:
         self.steps = np.zeros(n_envs, dtype=np.int64)
         self._zeros = np.zeros((n_envs, 2))
         self._zeros.flags.writeable = False
+        self._false = np.zeros(n_envs, dtype=bool)
+        self._false.flags.writeable = False
         self._ones = np.ones((1, 2))
+        self._max_steps = config.max_steps
+        # observation (env, agent, k) is state column _obs_columns[agent, k]: own x, own v,
+        # partner x (made relative below), partner v; one gather instead of two and six writes
+        x_col = self.sim.state_columns("qpos", self.x_address)
+        v_col = self.sim.state_columns("qvel", self.v_address)
+        self._obs_columns = np.array(
+            [[x_col[i], v_col[i], x_col[1 - i], v_col[1 - i]] for i in range(2)]
+        )
 
     # named accessors -------------------------------------------------------------------------
     def positions(self) -> np.ndarray:
@@ -129,12 +139,8 @@ class HallwayBatch:
 
     def observations(self) -> np.ndarray:
         """(n_envs, 2, 4): own x, own v, partner x - own x, partner v (SPEC 2.1)."""
-        x, v = self.positions(), self.velocities()
-        obs = np.empty((self.n_envs, 2, 4))
-        obs[..., 0] = x
-        obs[..., 1] = v
-        obs[..., 2] = x[:, ::-1] - x
-        obs[..., 3] = v[:, ::-1]
+        obs = self.sim.state.take(self._obs_columns, axis=1)
+        obs[..., 2] -= obs[..., 0]
         return obs
 
     def state(self) -> np.ndarray:
@@ -170,23 +176,28 @@ class HallwayBatch:
         self.sim.step(ids)
         x1 = self.positions()
         if ids is None:
-            moving = np.ones(self.n_envs, dtype=bool)
+            moving = None  # every environment moved
+            self.steps += 1
         else:
             moving = np.zeros(self.n_envs, dtype=bool)
             moving[ids] = True
-        self.steps += moving
+            self.steps += moving
 
         length = cfg.hall_length
         w = self.w[:, None]
         progress = w * (np.minimum(x1, length) - np.minimum(x0, length))  # 0 where nothing moved
         gap_now = x1[:, 0:1] - x1[:, 1:2]  # (n, 1), the same for both agents
         closeness = cfg.proximity_gain * np.exp(-np.square(gap_now / cfg.proximity_width))
-        proximity = (1.0 - w) * (closeness * moving[:, None]) * self._ones
+        if moving is not None:
+            closeness = closeness * moving[:, None]
+        proximity = (1.0 - w) * closeness * self._ones
 
         crossed = (x1 >= length) & (x0 < length)
-        terminated = crossed.any(axis=1)
-        together = np.zeros(self.n_envs, dtype=bool)
-        if terminated.any():
+        truncated = self.steps >= self._max_steps
+        if moving is not None:
+            truncated &= moving
+        if np.count_nonzero(crossed):  # the cheapest 'any' for a few elements
+            terminated = np.logical_or.reduce(crossed, axis=1)
             dx = np.where(x1 > x0, x1 - x0, 1.0)
             frac = np.where(crossed, (length - x0) / dx, np.inf)
             t_first = np.minimum(frac.min(axis=1, keepdims=True), 1.0)
@@ -195,9 +206,12 @@ class HallwayBatch:
             together = terminated & (gap_at_cross <= cfg.together_distance)
             finish_together = (together * cfg.reward_together)[:, None] * self._ones
             finish_alone = (crossed & ~together[:, None]) * cfg.reward_alone
-        else:
+            truncated &= ~terminated
+            reward = progress + proximity + finish_together + finish_alone
+        else:  # nobody crossed: the terminal terms are zero (adding them changes nothing)
+            terminated = together = self._false
             finish_together = finish_alone = self._zeros
-        truncated = ~terminated & (self.steps >= cfg.max_steps) & moving
+            reward = progress + proximity
 
         terms = {
             "progress": progress,
@@ -205,7 +219,6 @@ class HallwayBatch:
             "finish_together": finish_together,
             "finish_alone": finish_alone,
         }
-        reward = progress + proximity + finish_together + finish_alone
         return HallwayStep(reward, terms, terminated, truncated, together)
 
 

@@ -1,0 +1,168 @@
+"""The bench command as a smoke test (tiny duration, no timing assertions), and the naive
+baseline checked against the package: same rules, same learning maths, dense instead of sparse."""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+
+import numpy as np
+import pytest
+
+from tests.conftest import ROOT, run_cli
+
+FIELDS = (
+    "limit_steps_per_s",
+    "train_steps_per_s",
+    "naive_steps_per_s",
+    "ratio_limit",
+    "ratio_naive",
+    "batch",
+    "paper_ga_cpu_hours",
+    "paper_ga_wall_hours_64_cores",
+    "targets_met",
+)
+
+
+def test_bench_runs_and_writes_every_field(tmp_path):
+    out = tmp_path / "bench.json"
+    result = run_cli(
+        "bench", "--games", "hallway", "--seconds", "0.1", "--workers", "1", "--json", str(out)
+    )
+    assert result.returncode == 0, result.stderr
+    report = json.loads(out.read_text())
+    assert {"cpu", "cores", "mujoco", "numpy", "python"} <= set(report["machine"])
+    row = report["games"]["hallway"]
+    for key in FIELDS:
+        assert key in row, key
+    for key in (*FIELDS[:5], "paper_ga_cpu_hours"):
+        assert np.isfinite(row[key]) and row[key] > 0, key
+    assert row["batch"] == 4  # the quick GA's members_per_batch
+    assert row["limit_method"] in ("batch", "rollout")
+    assert "hallway" in result.stdout and "train/limit" in result.stdout
+
+
+def test_a_game_without_an_adapter_is_skipped(monkeypatch):
+    from training import bench
+
+    monkeypatch.delitem(bench.ADAPTERS, "hallway")
+    report = bench.run_bench(["hallway"], None, 0.1, 1, say=lambda s: None)
+    assert report["games"] == {}
+    assert "no bench adapter" in report["skipped"]["hallway"]
+    assert "skipped" in bench.format_table(report)
+
+
+def test_bench_refuses_bad_arguments():
+    result = run_cli("bench", "--games", "hallway", "--seconds", "0")
+    assert result.returncode == 2 and "--seconds" in result.stderr
+    result = run_cli("bench", "--games", "nosuchgame", "--seconds", "1")
+    assert result.returncode == 2 and "nosuchgame" in result.stderr
+
+
+# the naive baseline is honest: the same game and learning, only dense and one env at a time ---
+@pytest.fixture(scope="module")
+def naive():
+    path = ROOT / "benchmarks" / "naive_hallway.py"
+    spec = importlib.util.spec_from_file_location("naive_hallway", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+@pytest.fixture(scope="module")
+def quick():
+    from training.config import load_experiment
+    from training.hallway import HallwayExperiment
+
+    return load_experiment(HallwayExperiment, ROOT / "configs" / "hallway" / "quick.toml")
+
+
+def test_naive_firing_is_the_dense_spec_formula(naive, quick):
+    from training.fuzzy import dense_firing
+    from training.hallway import make_grid
+
+    grid = make_grid(quick.learner)
+    fuzzy = naive.DenseFuzzy(quick.learner.ranges(), quick.learner.mfs)
+    x = np.random.default_rng(0).uniform(-3, 17, size=(50, 4))
+    dense = np.stack([fuzzy.firing(row) for row in x])
+    np.testing.assert_allclose(dense, dense_firing(grid, x), atol=1e-12)
+
+
+def test_naive_game_matches_the_batched_game(naive, quick):
+    from altruism_mj.games.hallway import HallwayBatch
+
+    rng = np.random.default_rng(1)
+    starts = np.array([[9.0, 10.5]])
+    batch, single = HallwayBatch(1, quick.game), naive.Hallway(quick.game)
+    batch.w[:] = 0.3
+    batch.reset(np.array([0]), starts)
+    single.reset(starts[0])
+    for _ in range(quick.game.max_steps):
+        force = rng.uniform(0.5, 3.0, size=(1, 2))
+        step = batch.step(force)
+        rewards, terminated, truncated = single.step(list(force[0]), 0.3)
+        np.testing.assert_allclose(rewards, step.reward[0], rtol=1e-12, atol=1e-12)
+        assert terminated == step.terminated[0] and truncated == step.truncated[0]
+        for own, packaged in zip(single.observe(), batch.observations()[0], strict=True):
+            np.testing.assert_allclose(own, packaged, atol=1e-12)
+        if terminated or truncated:
+            break
+    assert terminated  # the pair reached the line: the terminal rewards were compared too
+
+
+def test_naive_learning_step_matches_the_sparse_facl(naive, quick):
+    from training.facl import FACL
+    from training.hallway import make_grid
+
+    grid, lrn = make_grid(quick.learner), quick.learner
+    sparse = FACL(grid, 1, gamma=0.9, sigma=0.5, alpha=lrn.alpha, beta=lrn.beta,
+                  output_limits=(-3.0, 3.0))  # fmt: skip
+    dense = naive.DenseFACL(grid.n_rules, 0.9, 0.5, lrn.alpha, lrn.beta, 3.0, None)
+    fuzzy = naive.DenseFuzzy(lrn.ranges(), lrn.mfs)
+    rng = np.random.default_rng(2)
+    for _ in range(50):
+        s, s_next = rng.uniform(0, 8, size=(2, 4))
+        reward, noise = rng.normal(), rng.normal()
+        index, strength = grid.fire(s[None])
+        flat = sparse.flat_index(index)
+        u = sparse.actor_output(flat, strength)
+        taken = sparse.explore(u, np.array([noise]))
+        index_next, strength_next = grid.fire(s_next[None])
+        value_next = sparse.value(sparse.flat_index(index_next), strength_next)
+        sparse.update(flat, strength, np.array([reward]), value_next, taken - u)
+        phi, phi_next = fuzzy.firing(s), fuzzy.firing(s_next)
+        u_dense = float(np.clip(phi @ dense.w, -3, 3))
+        np.testing.assert_allclose(u_dense, u[0], atol=1e-12)
+        dense.learn(phi, u_dense, float(taken[0]), reward, phi_next, terminal=False)
+    np.testing.assert_allclose(dense.w, sparse.actor[0], atol=1e-10)
+    np.testing.assert_allclose(dense.z, sparse.critic[0], atol=1e-10)
+
+
+# the stag hunt's naive baseline: the same game -----------------------------------------------
+def test_naive_stag_hunt_game_matches_the_batched_game():
+    from altruism_mj.games.stag_hunt import StagHuntBatch, StagHuntConfig
+
+    path = ROOT / "benchmarks" / "naive_stag_hunt.py"
+    spec = importlib.util.spec_from_file_location("naive_stag_hunt", path)
+    naive = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(naive)
+    config = StagHuntConfig()
+    starts = np.array([[[40.0, 12.0], [44.0, 8.0], [25.0, 40.0]]])
+    goals = config.goals()
+    batch, single = StagHuntBatch(1, config), naive.StagHunt(config)
+    batch.w[:] = 0.25
+    batch.reset(np.array([0]), starts)
+    single.reset(starts[0])
+    target = goals[[0, 0, 1]]  # two head for the stag, one for the berries
+    for _ in range(config.max_steps):
+        xy = batch.agent_xy()[0]
+        heading = np.arctan2(*(target - xy).T[::-1])
+        step = batch.step(heading[None])
+        terminated, truncated = single.step(list(heading))
+        np.testing.assert_allclose(np.stack(single.xy()), batch.agent_xy()[0], atol=1e-9)
+        assert single.committed == list(batch.committed[0])
+        assert (terminated, truncated) == (step.terminated[0], step.truncated[0])
+        if terminated or truncated:
+            break
+    assert terminated and single.committed == [1, 1, 2]
+    np.testing.assert_allclose(single.terminal_rewards(0.25), step.reward[0], atol=1e-12)
