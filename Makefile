@@ -39,5 +39,8 @@ format: setup
 	$(BIN)/ruff format .
 	$(BIN)/ruff check --fix .
 
+bench: setup
+	$(BIN)/altruism-mj bench --json runs/bench.json
+
 clean:
 	rm -rf runs build dist *.egg-info

@@ -68,6 +68,7 @@ class FACL:
         self._views = (self._tables[0], self._tables[1])
         self.actor, self.critic = self._views
         self._row_offset = (np.arange(n_learners) * grid.n_rules)[:, None]
+        self._table_offset = np.array([0, n_learners * grid.n_rules])[:, None, None]
 
     def flat_index(self, index: np.ndarray) -> np.ndarray:
         """(n_learners, 2^n) rule indices -> indices into the flattened weight tables."""
@@ -133,7 +134,8 @@ class FACL:
         step = np.empty((2, self.n_learners, 1))
         np.multiply(self.beta * delta, exploration, out=step[0, :, 0])
         np.multiply(self.alpha, delta, out=step[1, :, 0])
-        self._tables.reshape(2, -1)[:, flat] = weights + step * strength
+        # one scatter into the flat table (a 1-D index is numpy's fast path for setting)
+        self._tables.reshape(-1)[flat + self._table_offset] = weights + step * strength
         return delta
 
     def update(
