@@ -22,6 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from altruism_mj.config import setting
+from altruism_mj.games.clock import GameClock
 from altruism_mj.physics import BatchedSim
 from altruism_mj.robots import SLIDER_INTERFACE
 from altruism_mj.scene import build_scene
@@ -31,7 +32,7 @@ REWARD_TERMS = ("progress", "proximity", "finish_together", "finish_alone")
 
 
 @dataclass(frozen=True)
-class HallwayConfig:
+class HallwayConfig(GameClock):
     """Physics and rules of the hallway. Defaults are the quick scale; paper.toml sets 1 ms."""
 
     timestep: float = setting(
@@ -59,24 +60,11 @@ class HallwayConfig:
     robot: str = setting("slider", "robot model name in models/robots, or a path to an MJCF file")
 
     def validate(self) -> None:
-        steps = self.control_period / self.timestep
-        if abs(steps - round(steps)) > 1e-6 or round(steps) < 1:
-            raise ValueError(
-                f"control_period ({self.control_period}) must be a positive multiple of "
-                f"timestep ({self.timestep})"
-            )
+        self.check_control_period()
         if not self.start_range[0] < self.start_range[1] < self.hall_length:
             raise ValueError(
                 f"start_range {self.start_range} must be increasing and below hall_length"
             )
-
-    @property
-    def substeps(self) -> int:
-        return round(self.control_period / self.timestep)
-
-    @property
-    def max_steps(self) -> int:
-        return round(self.max_episode_seconds / self.control_period)
 
 
 def build_model(config: HallwayConfig):

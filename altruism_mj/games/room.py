@@ -63,6 +63,7 @@ import numpy as np
 
 from altruism_mj.config import setting
 from altruism_mj.errors import ModelError
+from altruism_mj.games.clock import GameClock
 from altruism_mj.physics import BatchedSim
 from altruism_mj.robots import PLANAR_INTERFACE, PlanarDriver, load_robot_spec
 from altruism_mj.scene import AGENT_COLORS, load_scene_spec
@@ -78,13 +79,8 @@ EXIT_PARK = np.stack([1.0 + 2.0 * np.arange(N_ROBOTS), np.full(N_ROBOTS, 12.4)],
 CRASH_PARK = np.stack([1.0 + 2.0 * np.arange(N_ROBOTS), np.full(N_ROBOTS, -1.0)], axis=1)
 
 
-def _multiple(value: float, unit: float) -> bool:
-    ratio = value / unit
-    return abs(ratio - round(ratio)) < 1e-6 and round(ratio) >= 1
-
-
 @dataclass(frozen=True)
-class RoomConfig:
+class RoomConfig(GameClock):
     """Physics, geometry and payoffs of Leaving a Room. Defaults are the quick scale."""
 
     timestep: float = setting(0.02, "physics timestep, s", lo=0.0, lo_open=True)
@@ -131,35 +127,9 @@ class RoomConfig:
     )
 
     def validate(self) -> None:
-        if not _multiple(self.control_period, self.timestep):
-            raise ValueError(
-                f"control_period ({self.control_period}) must be a positive multiple of "
-                f"timestep ({self.timestep})"
-            )
-        if not _multiple(self.decision_period, self.control_period):
-            raise ValueError(
-                f"decision_period ({self.decision_period}) must be a positive multiple of "
-                f"control_period ({self.control_period}) and not shorter"
-            )
-        if not _multiple(self.max_episode_seconds, self.control_period):
-            raise ValueError(
-                f"max_episode_seconds ({self.max_episode_seconds}) must be a multiple of "
-                f"control_period ({self.control_period})"
-            )
-
-    @property
-    def substeps(self) -> int:
-        return round(self.control_period / self.timestep)
-
-    @property
-    def max_steps(self) -> int:
-        """Control steps in a full-length episode."""
-        return round(self.max_episode_seconds / self.control_period)
-
-    @property
-    def decision_steps(self) -> int:
-        """Control steps per high-level decision."""
-        return round(self.decision_period / self.control_period)
+        self.check_control_period()
+        self.check_decision_period()
+        self.check_episode_length()
 
 
 #: A robot has exited when its centre is past the wall's outer face by a robot radius.

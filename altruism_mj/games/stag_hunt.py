@@ -50,6 +50,7 @@ import numpy as np
 
 from altruism_mj.config import setting
 from altruism_mj.errors import ConfigError, ModelError
+from altruism_mj.games.clock import GameClock
 from altruism_mj.physics import BatchedSim
 from altruism_mj.robots import PLANAR_INTERFACE, planar_robot
 from altruism_mj.scene import AGENT_COLORS, build_scene
@@ -63,13 +64,8 @@ REWARD_TERMS = ("stag_share", "lone_hunter", "berries", "team")
 HeadingPolicy = Callable[[np.ndarray, np.ndarray], np.ndarray]
 
 
-def _multiple(value: float, unit: float) -> bool:
-    ratio = value / unit
-    return abs(ratio - round(ratio)) < 1e-6 and round(ratio) >= 1
-
-
 @dataclass(frozen=True)
-class StagHuntConfig:
+class StagHuntConfig(GameClock):
     """Physics, layout and payoffs of the stag hunt. Defaults are the quick scale."""
 
     timestep: float = setting(0.05, "physics timestep, s", lo=0.0, lo_open=True)
@@ -109,21 +105,9 @@ class StagHuntConfig:
     )
 
     def validate(self) -> None:
-        if not _multiple(self.control_period, self.timestep):
-            raise ValueError(
-                f"control_period ({self.control_period}) must be a positive multiple of "
-                f"timestep ({self.timestep})"
-            )
-        if not _multiple(self.decision_period, self.control_period):
-            raise ValueError(
-                f"decision_period ({self.decision_period}) must be a positive multiple of "
-                f"control_period ({self.control_period})"
-            )
-        if not _multiple(self.max_episode_seconds, self.control_period):
-            raise ValueError(
-                f"max_episode_seconds ({self.max_episode_seconds}) must be a multiple of "
-                f"control_period ({self.control_period})"
-            )
+        self.check_control_period()
+        self.check_decision_period()
+        self.check_episode_length()
         for name in GOALS:
             x, y = getattr(self, name)
             if not (0.0 <= x <= self.field_size and 0.0 <= y <= self.field_size):
@@ -131,20 +115,6 @@ class StagHuntConfig:
         gap = float(np.hypot(self.stag[0] - self.berries[0], self.stag[1] - self.berries[1]))
         if gap <= 2 * self.capture_radius:
             raise ValueError(f"stag and berries are {gap:.2f} m apart, closer than 2 capture radii")
-
-    @property
-    def substeps(self) -> int:
-        return round(self.control_period / self.timestep)
-
-    @property
-    def max_steps(self) -> int:
-        """Control steps in a full-length episode."""
-        return round(self.max_episode_seconds / self.control_period)
-
-    @property
-    def decision_steps(self) -> int:
-        """Control steps per high-level decision."""
-        return round(self.decision_period / self.control_period)
 
     def goals(self) -> np.ndarray:
         """(2, 2): stag and berries positions, in the order of the codes STAG, BERRIES."""
