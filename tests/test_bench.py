@@ -27,19 +27,23 @@ FIELDS = (
 def test_bench_runs_and_writes_every_field(tmp_path):
     out = tmp_path / "bench.json"
     result = run_cli(
-        "bench", "--games", "hallway", "--seconds", "0.1", "--workers", "1", "--json", str(out)
-    )
+        "bench", "--games", "hallway", "room", "--seconds", "0.1", "--workers", "1",
+        "--json", str(out),
+    )  # fmt: skip
     assert result.returncode == 0, result.stderr
     report = json.loads(out.read_text())
     assert {"cpu", "cores", "mujoco", "numpy", "python"} <= set(report["machine"])
-    row = report["games"]["hallway"]
-    for key in FIELDS:
-        assert key in row, key
-    for key in (*FIELDS[:5], "paper_ga_cpu_hours"):
-        assert np.isfinite(row[key]) and row[key] > 0, key
-    assert row["batch"] == 4  # the quick GA's members_per_batch
-    assert row["limit_method"] in ("batch", "rollout")
-    assert "hallway" in result.stdout and "train/limit" in result.stdout
+    assert set(report["games"]) == {"hallway", "room"} and not report["skipped"]
+    for game, row in report["games"].items():
+        for key in FIELDS:
+            assert key in row, (game, key)
+        for key in (*FIELDS[:5], "paper_ga_cpu_hours", "paper_ga_wall_hours_64_cores"):
+            assert np.isfinite(row[key]) and row[key] > 0, (game, key)
+        assert row["batch"] == 4  # the quick GA's members_per_batch
+        assert row["limit_method"] in ("batch", "rollout")
+        assert game in result.stdout
+    assert report["games"]["room"]["substeps"] == 10  # the room's physics: 0.02 s, 0.2 s
+    assert "train/limit" in result.stdout
 
 
 def test_a_game_without_an_adapter_is_skipped(monkeypatch):
@@ -166,3 +170,93 @@ def test_naive_stag_hunt_game_matches_the_batched_game():
             break
     assert terminated and single.committed == [1, 1, 2]
     np.testing.assert_allclose(single.terminal_rewards(0.25), step.reward[0], atol=1e-12)
+
+
+# the room's naive baseline: the same game, and the same shared-HLP learning ------------------
+@pytest.fixture(scope="module")
+def naive_room():
+    path = ROOT / "benchmarks" / "naive_room.py"
+    spec = importlib.util.spec_from_file_location("naive_room", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def _to_door(xy):
+    """Heading to the door's centre (5, 10), straight north in the last metre."""
+    target_y = np.maximum(10.0, xy[..., 1] + 1.0)
+    return np.arctan2(target_y - xy[..., 1], 5.0 - xy[..., 0])
+
+
+@pytest.mark.parametrize("rule", ["all_go", "polite"])
+def test_naive_room_game_matches_the_batched_game(naive_room, rule):
+    from altruism_mj.games.room import RoomBatch, RoomConfig
+    from altruism_mj.testsets import room_tests
+
+    config = RoomConfig()
+    starts = room_tests()[:1]
+    batch, single = RoomBatch(1, config), naive_room.Room(config)
+    batch.w[:] = 0.3
+    batch.reset(np.array([0]), starts)
+    single.reset(starts[0])
+    for _ in range(config.max_steps):
+        xy = batch.agent_xy()
+        assert single.in_room == list(batch.in_room[0])
+        inside = batch.in_room[0]
+        np.testing.assert_allclose(np.array(single.xy())[inside], xy[0, inside], atol=1e-9)
+        # parked robots are out of the game; the package parks them at the end of a control
+        # period when no two robots can touch, the naive one after the physics step of the exit
+        np.testing.assert_allclose(np.array(single.xy())[~inside], xy[0, ~inside], atol=1e-4)
+        for i in np.flatnonzero(inside):  # what the robots in the room decide on
+            own = single.observe(i, single.xy())
+            np.testing.assert_allclose(own, batch.observations()[0, i], atol=1e-9)
+        heading = _to_door(xy)
+        if rule == "all_go":
+            go = np.ones((1, 5), dtype=bool)
+        else:  # go only if no robot in the room ahead (larger y) is within 1 m
+            delta = xy[:, None] - xy[:, :, None]
+            near = (delta[..., 1] > 0) & (np.hypot(delta[..., 0], delta[..., 1]) < 1.0)
+            go = ~(near & batch.in_room[:, None, :]).any(axis=2)
+        step = batch.step(heading, go)
+        rewards, terminated, truncated = single.step(list(heading[0]), list(go[0]), 0.3)
+        np.testing.assert_allclose(rewards, step.reward[0], rtol=1e-12, atol=1e-12)
+        assert (terminated, truncated) == (step.terminated[0], step.truncated[0])
+        assert single.crash_step == list(batch.crash_step[0])
+        assert single.exit_rank == list(batch.exit_rank[0])
+        if terminated or truncated:
+            break
+    assert terminated  # everyone left the room: terminal rewards were compared too
+    crashed = sum(c >= 0 for c in single.crash_step)
+    assert crashed == (2 if rule == "all_go" else 0)  # crashes and exits were both compared
+    assert sorted(r for r in single.exit_rank if r >= 0) == list(range(5 - crashed))
+
+
+def test_naive_room_hlp_update_matches_the_slot_facl(naive_room):
+    """Three robots closing decisions at one instant into the shared HLP: the dense updates,
+    all computed from the same weights, equal SlotFACL's summed sparse ones."""
+    from training.hierarchical import SlotFACL
+    from training.room import RoomExperiment, make_grid
+
+    exp = RoomExperiment()
+    grid, lrn = make_grid(exp), exp.learner
+    sparse = SlotFACL(grid, 1, gamma=np.array([0.9]), sigma=np.array([0.5]), alpha=lrn.alpha,
+                      beta=lrn.beta, output_limits=(-1.0, 1.0))  # fmt: skip
+    dense = naive_room.SharedHLP(grid.n_rules, 0.9, 0.5, lrn.alpha, lrn.beta, 1.0, None)
+    r = lrn.distance_range
+    fuzzy = naive_room.DenseFuzzy([(-r, r)] * 4 + [(0.0, lrn.door_range)], lrn.mfs)
+    rng = np.random.default_rng(3)
+    learner = np.zeros(3, dtype=np.int64)
+    for _ in range(20):
+        s = np.column_stack([rng.uniform(-6, 6, size=(3, 4)), rng.uniform(0, 12, size=3)])
+        s_next = s + rng.normal(0, 1, size=s.shape)
+        reward, exploration = rng.normal(size=3), rng.normal(size=3)
+        flat, strength = sparse.fire(s, learner)
+        flat_next, strength_next = sparse.fire(s_next, learner)
+        value_next = sparse.value(flat_next, strength_next)
+        sparse.update(flat, strength, reward, value_next, exploration, learner)
+        phis, phis_next = [fuzzy.firing(x) for x in s], [fuzzy.firing(x) for x in s_next]
+        for i in range(3):
+            dense.open[i], dense.collected[i] = (phis[i], exploration[i]), reward[i]
+        dense._learn([(i, phis_next[i] @ dense.z) for i in range(3)])
+    np.testing.assert_allclose(dense.w, sparse.actor[0], atol=1e-10)
+    np.testing.assert_allclose(dense.z, sparse.critic[0], atol=1e-10)

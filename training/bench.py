@@ -181,6 +181,73 @@ def _stag_hunt_train(exp, batch: int, episodes: int, seed: int) -> TrainSample:
     )
 
 
+# room -----------------------------------------------------------------------------------------
+def _room_load(path: str | Path):
+    from training.config import load_experiment
+    from training.room import RoomExperiment
+
+    return load_experiment(RoomExperiment, path)
+
+
+def _room_scene(exp):
+    import mujoco
+
+    from altruism_mj.games.room import AGENTS, RoomBatch, build_model
+
+    model = build_model(exp.game)
+
+    def ids(kind, name):
+        return [mujoco.mj_name2id(model, kind, f"{a}/{name}") for a in AGENTS]
+
+    joint, actuator = mujoco.mjtObj.mjOBJ_JOINT, mujoco.mjtObj.mjOBJ_ACTUATOR
+    x_joints, y_joints, yaw_joints = ids(joint, "slide_x"), ids(joint, "slide_y"), ids(joint, "yaw")
+    vx, vy, turn = ids(actuator, "vel_x"), ids(actuator, "vel_y"), ids(actuator, "turn")
+    if min(x_joints + y_joints + yaw_joints + vx + vy + turn) < 0:
+        raise ConfigError(
+            f"bench room: the physics limit needs a planar slide robot (slide_x, slide_y, yaw; "
+            f"vel_x, vel_y, turn), not '{exp.game.robot}'"
+        )
+    x, y = model.jnt_qposadr[x_joints], model.jnt_qposadr[y_joints]
+    yaw = model.jnt_qposadr[yaw_joints]
+    data = mujoco.MjData(model)  # where qpos = 0 puts each robot
+    mujoco.mj_kinematics(model, data)
+    bases = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, f"{a}/base") for a in AGENTS]
+    origin = data.xpos[bases, :2].copy()
+    sampler = RoomBatch(1, exp.game)
+    speed = exp.game.speed
+
+    def randomize(qpos: np.ndarray, ctrl: np.ndarray, rng: np.random.Generator) -> None:
+        """Training starts (all five in the room), each robot driving along a fixed heading,
+        into walls and each other: contacts as in the game."""
+        n = len(qpos)
+        starts = sampler.sample_starts(rng, n)  # (n, 5, 2)
+        qpos[:, x] = starts[..., 0] - origin[:, 0]
+        qpos[:, y] = starts[..., 1] - origin[:, 1]
+        heading = rng.uniform(-np.pi, np.pi, size=(n, len(AGENTS)))
+        qpos[:, yaw] = heading
+        ctrl[:, vx] = speed * np.cos(heading)
+        ctrl[:, vy] = speed * np.sin(heading)
+        ctrl[:, turn] = heading
+
+    return model, exp.game.substeps, randomize
+
+
+def _room_train(exp, batch: int, episodes: int, seed: int) -> TrainSample:
+    from training.room import GENES, low_level_policies, train
+
+    exp = replace(exp, train=replace(exp.train, episodes=episodes, threads=1))
+    low_level_policies(exp)  # the frozen "go" LLP: trained once per physics and cached, not timed
+    genes = [{g: float(getattr(exp.hyper, g)) for g in GENES}] * batch
+    trained = train(exp, genes, np.random.SeedSequence(seed).spawn(batch))
+    played = int(trained.episode_steps.astype(bool).sum())
+    return TrainSample(
+        physics_steps=int(trained.env_steps),
+        seconds=float(trained.wall_seconds),
+        episodes=played,
+        episode_seconds=int(trained.episode_steps.sum()) * exp.game.control_period / max(played, 1),
+    )
+
+
 def _ga_steps(exp, episode_seconds: float) -> dict[str, Any]:
     """Physics steps of a game's paper-scale GA: population x iterations trainings of E
     episodes of ``episode_seconds`` each (the GA's test games and one-off LLP training are
@@ -221,6 +288,15 @@ ADAPTERS: dict[str, BenchAdapter] = {
         train=_stag_hunt_train,
         batch=lambda exp: exp.ga.members_per_batch,
         naive="naive_stag_hunt.py",
+        paper_steps=_ga_steps,
+    ),
+    "room": BenchAdapter(
+        name="room",
+        load=_room_load,
+        scene=_room_scene,
+        train=_room_train,
+        batch=lambda exp: exp.ga.members_per_batch,
+        naive="naive_room.py",
         paper_steps=_ga_steps,
     ),
 }
