@@ -14,7 +14,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from altruism_mj.errors import ModelError
+from altruism_mj.errors import ConfigError, ModelError
 from altruism_mj.models import model_path
 
 
@@ -68,6 +68,7 @@ class PlanarDriver:
     """
 
     max_timestep: float | None = None  # servo-driven slides are stable at any game timestep
+    upright = True  # slides and a yaw hinge: the body never tilts
 
     def __init__(self, sim, agents: Sequence[str], interface: RobotInterface = PLANAR_INTERFACE):
         slide_x, slide_y, yaw = interface.joints
@@ -88,19 +89,35 @@ class PlanarDriver:
             for a in agents
         ]
         self.origin = data.xpos[bases, :2].copy()  # (agents, 2)
+        self.height = data.xpos[bases, 2].copy()  # (agents,) the slides keep it
 
-    def xy(self) -> np.ndarray:
-        """(n_envs, n_agents, 2) world position, m."""
-        qpos = self.sim.qpos
+    def xy(self, ids: np.ndarray | None = None) -> np.ndarray:
+        """(n_envs, n_agents, 2) world position, m (rows ``ids`` only when given)."""
+        qpos = self.sim.qpos if ids is None else self.sim.qpos[ids]
         return np.stack([qpos[:, self._x], qpos[:, self._y]], axis=-1) + self.origin
 
     def yaw(self) -> np.ndarray:
         """(n_envs, n_agents) body yaw, rad (unwrapped)."""
         return self.sim.qpos[:, self._yaw]
 
-    def velocity(self) -> np.ndarray:
-        """(n_envs, n_agents, 2) world-frame velocity, m/s."""
-        qvel = self.sim.qvel
+    def point(self, offset: np.ndarray, ids: np.ndarray | None = None) -> np.ndarray:
+        """(n_envs, n_agents, 3) world position of the point ``offset`` (3,) of the root body.
+
+        The body only slides and yaws, so a point on the yaw axis (offset x = y = 0, as the
+        point mass's hull) is exactly the body's xy at its fixed height.
+        """
+        xy = self.xy(ids)
+        if offset[0] or offset[1]:
+            yaw = self.sim.qpos[:, self._yaw] if ids is None else self.sim.qpos[ids][:, self._yaw]
+            c, s = np.cos(yaw), np.sin(yaw)
+            shift = np.stack([c * offset[0] - s * offset[1], s * offset[0] + c * offset[1]], -1)
+            xy = xy + shift
+        z = np.broadcast_to(self.height + offset[2], xy.shape[:-1])
+        return np.concatenate([xy, z[..., None]], axis=-1)
+
+    def velocity(self, ids: np.ndarray | None = None) -> np.ndarray:
+        """(n_envs, n_agents, 2) world-frame velocity, m/s (rows ``ids`` only when given)."""
+        qvel = self.sim.qvel if ids is None else self.sim.qvel[ids]
         return np.stack([qvel[:, self._vxd], qvel[:, self._vyd]], axis=-1)
 
     def place(self, ids: np.ndarray, xy: np.ndarray) -> None:
@@ -114,6 +131,33 @@ class PlanarDriver:
         qpos[:, self._x] = xy[..., 0] - self.origin[:, 0]
         qpos[:, self._y] = xy[..., 1] - self.origin[:, 1]
         qpos[:, self._yaw] = yaw
+
+    def set_pose(self, ids: np.ndarray, xy: np.ndarray, yaw: np.ndarray) -> None:
+        """Pose the robots of environments ``ids`` ((len(ids), n_agents, 2) and (.., n_agents))
+        and aim the yaw servo at ``yaw``, so a robot at rest keeps facing that way."""
+        qpos = self.sim.qpos
+        qpos[np.ix_(ids, self._x)] = xy[..., 0] - self.origin[:, 0]
+        qpos[np.ix_(ids, self._y)] = xy[..., 1] - self.origin[:, 1]
+        qpos[np.ix_(ids, self._yaw)] = yaw
+        self.sim.ctrl[np.ix_(ids, self._turn)] = yaw
+
+    def stop(self, env: np.ndarray, agent: np.ndarray) -> None:
+        """Zero the drive commands of robots (env[k], agent[k]); the yaw servo keeps its
+        target."""
+        self.sim.ctrl[env, self._vx[agent]] = 0.0
+        self.sim.ctrl[env, self._vy[agent]] = 0.0
+
+    def halt(self, env: np.ndarray, agent: np.ndarray) -> None:
+        """Stop robots (env[k], agent[k]) dead: zero commands and velocity."""
+        self.sim.qvel[env, self._vxd[agent]] = 0.0
+        self.sim.qvel[env, self._vyd[agent]] = 0.0
+        self.stop(env, agent)
+
+    def move_to(self, env: np.ndarray, agent: np.ndarray, xy: np.ndarray) -> None:
+        """Teleport robots (env[k], agent[k]) to ``xy`` (k, 2), keeping their yaw."""
+        qpos = self.sim.qpos
+        qpos[env, self._x[agent]] = xy[:, 0] - self.origin[agent, 0]
+        qpos[env, self._y[agent]] = xy[:, 1] - self.origin[agent, 1]
 
     def apply(self, heading: np.ndarray, speed: np.ndarray) -> None:
         """Write the commands of every environment (rows of ``heading`` and ``speed``)."""
@@ -146,6 +190,7 @@ class DiffDriveDriver:
     """
 
     max_timestep: float | None = 0.002  # wheel-floor contact needs a fine step
+    upright = False  # the chassis pitches and rolls on its wheels
 
     def __init__(
         self,
@@ -164,6 +209,9 @@ class DiffDriveDriver:
         self._root_joints = np.array(
             [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, f"{a}/{root}") for a in agents]
         )
+        self._dof = model.jnt_dofadr[self._root_joints]  # the free joint's 6 dofs start here
+        wheels = [f"{a}/{j}" for a in agents for j in (left, right)]
+        self._wheel_dof = sim.joint_dof_address(wheels).reshape(len(agents), 2)
         self._left = sim.actuator_ids([f"{a}/{interface.actuators[0]}" for a in agents])
         self._right = sim.actuator_ids([f"{a}/{interface.actuators[1]}" for a in agents])
         left_joint = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, f"{agents[0]}/{left}")
@@ -179,9 +227,24 @@ class DiffDriveDriver:
         w, x, y, z = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
         return np.arctan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
 
-    def xy(self) -> np.ndarray:
-        """(n_envs, n_agents, 2) chassis position in the world, m."""
-        return self.sim.qpos[:, self._root[:, None] + np.arange(2)]
+    def xy(self, ids: np.ndarray | None = None) -> np.ndarray:
+        """(n_envs, n_agents, 2) chassis position in the world, m (rows ``ids`` when given)."""
+        qpos = self.sim.qpos if ids is None else self.sim.qpos[ids]
+        return qpos[:, self._root[:, None] + np.arange(2)]
+
+    def point(self, offset: np.ndarray, ids: np.ndarray | None = None) -> np.ndarray:
+        """(n_envs, n_agents, 3) world position of the point ``offset`` (3,) of the chassis.
+
+        The chassis pitches and rolls on its wheels, so a point above the axle (the hull's
+        centre) moves against the free joint's position; contacts see the moved point.
+        """
+        qpos = self.sim.qpos if ids is None else self.sim.qpos[ids]
+        position = qpos[:, self._root[:, None] + np.arange(3)]
+        q = qpos[:, self._root[:, None] + np.arange(3, 7)]
+        w, u = q[..., :1], q[..., 1:]
+        v = np.broadcast_to(np.asarray(offset, dtype=np.float64), u.shape)
+        t = 2.0 * np.cross(u, v)  # v' = v + w t + u x t rotates v by the unit quaternion q
+        return position + v + w * t + np.cross(u, t)
 
     def apply(self, heading: np.ndarray, speed: np.ndarray) -> None:
         error = np.angle(np.exp(1j * (heading - self.yaw())))
@@ -194,10 +257,10 @@ class DiffDriveDriver:
         ctrl[:, self._left] = (forward - half) / self.wheel_radius
         ctrl[:, self._right] = (forward + half) / self.wheel_radius
 
-    def velocity(self) -> np.ndarray:
-        """(n_envs, n_agents, 2) world-frame chassis velocity, m/s."""
-        dof = self.sim.model.jnt_dofadr[self._root_joints]
-        return self.sim.qvel[:, dof[:, None] + np.arange(2)]
+    def velocity(self, ids: np.ndarray | None = None) -> np.ndarray:
+        """(n_envs, n_agents, 2) world-frame chassis velocity, m/s (rows ``ids`` when given)."""
+        qvel = self.sim.qvel if ids is None else self.sim.qvel[ids]
+        return qvel[:, self._dof[:, None] + np.arange(2)]
 
     def place(self, ids: np.ndarray, xy: np.ndarray) -> None:
         """Put the robots of environments ``ids`` at ``xy`` (len(ids), n_agents, 2), at rest."""
@@ -215,16 +278,54 @@ class DiffDriveDriver:
         qpos[:, self._root + 5] = 0.0
         qpos[:, self._root + 6] = np.sin(half)
 
+    def set_pose(self, ids: np.ndarray, xy: np.ndarray, yaw: np.ndarray) -> None:
+        """Pose the robots of environments ``ids`` ((len(ids), n_agents, 2) and (.., n_agents))
+        upright at their spawn height (wheels on the floor)."""
+        rows = self.sim.qpos[ids]
+        self.write_pose(rows, xy, yaw)
+        self.sim.qpos[ids] = rows
+
+    def stop(self, env: np.ndarray, agent: np.ndarray) -> None:
+        """Zero the wheel commands of robots (env[k], agent[k])."""
+        self.sim.ctrl[env, self._left[agent]] = 0.0
+        self.sim.ctrl[env, self._right[agent]] = 0.0
+
+    def halt(self, env: np.ndarray, agent: np.ndarray) -> None:
+        """Stop robots (env[k], agent[k]) dead: zero commands, chassis and wheel velocities."""
+        qvel = self.sim.qvel
+        for axis in range(6):  # over the free joint's dofs, not over robots
+            qvel[env, self._dof[agent] + axis] = 0.0
+        qvel[env, self._wheel_dof[agent, 0]] = 0.0
+        qvel[env, self._wheel_dof[agent, 1]] = 0.0
+        self.stop(env, agent)
+
+    def move_to(self, env: np.ndarray, agent: np.ndarray, xy: np.ndarray) -> None:
+        """Teleport robots (env[k], agent[k]) to ``xy`` (k, 2), keeping height and heading."""
+        qpos = self.sim.qpos
+        qpos[env, self._root[agent]] = xy[:, 0]
+        qpos[env, self._root[agent] + 1] = xy[:, 1]
+
 
 PLANAR_ROBOTS = ((PLANAR_INTERFACE, PlanarDriver), (DIFF_DRIVE_INTERFACE, DiffDriveDriver))
 
 
-def planar_robot(robot: str | Path) -> tuple[RobotInterface, type]:
+def planar_robot(robot: str | Path, timestep: float | None = None) -> tuple[RobotInterface, type]:
     """The interface and driver class of a planar mobile robot file: point mass or diff drive.
 
     The file is recognised by its joints; one that fits neither is refused naming what the
-    closest interface misses.
+    closest interface misses. With ``timestep``, a robot whose driver needs a finer physics
+    step (wheel contact) is refused naming the limit.
     """
+    interface, driver = _recognise(robot)
+    if timestep is not None and driver.max_timestep is not None and timestep > driver.max_timestep:
+        raise ConfigError(
+            f"robot '{robot}' needs game.timestep <= {driver.max_timestep} s "
+            f"(wheel contact), got {timestep}"
+        )
+    return interface, driver
+
+
+def _recognise(robot: str | Path) -> tuple[RobotInterface, type]:
     errors = []
     for interface, driver in PLANAR_ROBOTS:
         try:

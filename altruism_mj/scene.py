@@ -7,7 +7,7 @@ config value, never an edit of the scene.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 
 import mujoco
@@ -41,11 +41,18 @@ def build_scene(
     agents: Sequence[str],
     interface: RobotInterface,
     timestep: float | None = None,
+    edit: Callable[[mujoco.MjSpec, list[mujoco.MjsBody]], None] | None = None,
 ) -> mujoco.MjModel:
-    """Compile the scene with one robot per agent attached at its spawn site."""
+    """Compile the scene with one robot per agent attached at its spawn site.
+
+    ``edit(spec, bodies)``, when given, changes the assembled spec before it compiles (the
+    agents' attached root bodies in agent order): a game cuts its door or sets its robots'
+    contact flags there instead of repeating the attachment.
+    """
     spec = load_scene_spec(scene)
     if timestep is not None:
         spec.option.timestep = timestep
+    bodies = []
     for index, agent in enumerate(agents):
         site = spec.site(f"spawn_{agent}")
         if site is None:
@@ -56,6 +63,7 @@ def build_scene(
         for geom in body.find_all(mujoco.mjtObj.mjOBJ_GEOM):
             if geom.rgba[0] == geom.rgba[1] == geom.rgba[2]:  # grey parts take the agent colour
                 geom.rgba = color
+        bodies.append(body)
     if interface.ground_contact:  # wheels (contype 2) must touch the floor planes
         contact_off = int(mujoco.mjtDisableBit.mjDSBL_CONTACT)
         if spec.option.disableflags & contact_off:
@@ -66,6 +74,8 @@ def build_scene(
         for geom in spec.geoms:
             if geom.type == mujoco.mjtGeom.mjGEOM_PLANE:
                 geom.conaffinity = geom.conaffinity | 2
+    if edit is not None:
+        edit(spec, bodies)
     try:
         return spec.compile()
     except Exception as exc:

@@ -10,6 +10,11 @@ from altruism_mj import envs
 from altruism_mj.errors import ConfigError
 
 NAMES = envs.registered()
+#: every registered game with its default robot, and the planar games with the wheeled robot
+WHEELED = {"robot": "diff_drive", "timestep": 0.002}
+VARIANTS = [pytest.param(name, {}, id=name) for name in NAMES] + [
+    pytest.param(name, WHEELED, id=f"{name}-diff_drive") for name in ("stag_hunt-v0", "room-v0")
+]
 
 
 def _random_action(space, rng):
@@ -32,28 +37,28 @@ def rollout(env, seed: int, steps: int = 400):
     return trace
 
 
-@pytest.mark.parametrize("name", NAMES)
-def test_parallel_api(name):
-    env = envs.make(name)
-    parallel_api_test(env, num_cycles=300)
+@pytest.mark.parametrize(("name", "robot"), VARIANTS)
+def test_parallel_api(name, robot):
+    env = envs.make(name, **robot)
+    parallel_api_test(env, num_cycles=1000)
     env.close()
 
 
-@pytest.mark.parametrize("name", NAMES)
-def test_whole_episodes_are_deterministic_for_a_seed(name):
-    a, b = rollout(envs.make(name), seed=3), rollout(envs.make(name), seed=3)
+@pytest.mark.parametrize(("name", "robot"), VARIANTS)
+def test_whole_episodes_are_deterministic_for_a_seed(name, robot):
+    a, b = rollout(envs.make(name, **robot), seed=3), rollout(envs.make(name, **robot), seed=3)
     assert len(a) == len(b)
     for x, y in zip(a[1:], b[1:], strict=True):
         for agent in x[0]:
             np.testing.assert_array_equal(x[0][agent], y[0][agent])
             assert x[1][agent] == y[1][agent]
-    c = rollout(envs.make(name), seed=4)
+    c = rollout(envs.make(name, **robot), seed=4)
     assert any(not np.array_equal(a[0][k], c[0][k]) for k in a[0])  # resets are random
 
 
-@pytest.mark.parametrize("name", NAMES)
-def test_reward_terms_in_infos_sum_to_the_reward(name):
-    env = envs.make(name)
+@pytest.mark.parametrize(("name", "robot"), VARIANTS)
+def test_reward_terms_in_infos_sum_to_the_reward(name, robot):
+    env = envs.make(name, **robot)
     for obs, rewards, infos in rollout(env, seed=5)[1:]:
         for agent, reward in rewards.items():
             terms = [v for v in infos[agent].values() if isinstance(v, float)]
@@ -63,9 +68,9 @@ def test_reward_terms_in_infos_sum_to_the_reward(name):
             assert env.observation_space(agent).contains(o)
 
 
-@pytest.mark.parametrize("name", NAMES)
-def test_render_gives_a_non_blank_frame_and_state_has_its_space(name):
-    env = envs.make(name, render_mode="rgb_array", width=160, height=120)
+@pytest.mark.parametrize(("name", "robot"), VARIANTS)
+def test_render_gives_a_non_blank_frame_and_state_has_its_space(name, robot):
+    env = envs.make(name, render_mode="rgb_array", width=160, height=120, **robot)
     env.reset(seed=0)
     frame = env.render()
     assert frame.shape == (120, 160, 3) and frame.std() > 5

@@ -68,3 +68,33 @@ def test_wheeled_robot_refuses_a_coarse_timestep():
 
     with pytest.raises(ConfigError, match=r"robot 'diff_drive' needs game\.timestep <= 0\.002"):
         build_model(StagHuntConfig(robot="diff_drive"))
+
+
+def _time_to_goal(robot: str, goal: np.ndarray, speed: float = 1.0) -> float:
+    """Seconds a robot needs to come within 0.1 m of ``goal``, steered straight at it by its
+    driver every 0.1 s (the stag hunt's control period), on the same floor at 2 ms steps."""
+    from altruism_mj.robots import planar_robot
+    from altruism_mj.scene import build_scene
+
+    interface, driver_class = planar_robot(robot, 0.002)
+    model = build_scene("stag_field", robot, ["nora"], interface, timestep=0.002)
+    sim = BatchedSim(model, n_envs=1, substeps=50)
+    driver = driver_class(sim, ["nora"])
+    start = driver.xy()[0, 0].copy()
+    for step in range(1, 200):  # at most 20 s
+        delta = start + goal - driver.xy()[0, 0]
+        if np.hypot(*delta) < 0.1:
+            return (step - 1) * 0.1
+        heading = np.arctan2(delta[1], delta[0]).reshape(1, 1)
+        driver.apply(heading, np.full((1, 1), speed))
+        sim.step()
+    return np.inf
+
+
+def test_diff_drive_reaches_a_goal_5_m_away_within_the_point_mass_time_plus_half():
+    """Straight ahead and behind: the wheeled robot must turn on the spot first."""
+    for goal in (np.array([5.0, 0.0]), np.array([0.0, 5.0]), np.array([-3.0, -4.0])):
+        point_mass = _time_to_goal("point_mass", goal)
+        wheeled = _time_to_goal("diff_drive", goal)
+        assert 4.5 <= point_mass <= 6.5  # 5 m at 1 m/s, plus the servos' lag
+        assert wheeled <= 1.5 * point_mass, (goal, wheeled, point_mass)

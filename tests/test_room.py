@@ -112,12 +112,8 @@ def _contact_step_by_step(config, starts, heading, go, steps):
             data.contact.geom1[c] in hulls and data.contact.geom2[c] in hulls
             for c in range(data.ncon)
         )
-        xy = (
-            data.qpos[env.x_address] + env.origin[:, 0],
-            data.qpos[env.y_address] + env.origin[:, 1],
-        )
-        xy = np.stack(xy, axis=1)
-        d = np.linalg.norm(xy[:, None] - xy[None], axis=-1) + np.eye(R.N_ROBOTS) * 9
+        centre = data.geom_xpos[sorted(hulls)]  # the collision spheres, after mj_forward
+        d = np.linalg.norm(centre[:, None] - centre[None], axis=-1) + np.eye(R.N_ROBOTS) * 9
         agree &= touching == bool((d < config.crash_distance).any())
         if touching and first < 0:
             first = n

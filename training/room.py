@@ -430,9 +430,7 @@ def replay(exp: RoomExperiment, rollout: RoomRollout, test: int, run: int = 0):
     keep = ~np.isnan(position[:, 0, 0])
     env = RoomBatch(1, exp.game)
     qpos = np.tile(env.sim.model.qpos0, (int(keep.sum()), 1))
-    qpos[:, env.x_address] = position[keep, :, 0] - env.origin[:, 0]
-    qpos[:, env.y_address] = position[keep, :, 1] - env.origin[:, 1]
-    qpos[:, env.yaw_address] = rollout.yaw[run, test][keep]
+    env.driver.write_pose(qpos, position[keep], rollout.yaw[run, test][keep])
     return env.sim.model, rollout.time[keep], qpos
 
 

@@ -37,15 +37,18 @@ class RoomEnv(BatchOfOneEnv):
     Agents stay in ``agents`` until the game ends, so every robot sees the final reward.
 
     **Arguments**: any :class:`~altruism_mj.games.room.RoomConfig` field (``door_width``,
-    ``speed``, ``timestep``, ...), ``w`` (default 0.5), ``render_mode``, ``camera``, ``width``,
-    ``height``.
+    ``speed``, ``timestep``, ``robot``, ...), ``w`` (default 0.5), ``render_mode``, ``camera``,
+    ``width``, ``height``. ``robot="diff_drive"`` (with ``timestep=0.002``) puts five
+    two-wheeled robots on the floor instead of point masses; the rules are the same, and a
+    crash is judged between the hull spheres' centres.
 
     **Reset options**: ``{"starts": (5, 2) array}`` or ``{"test": k}``; otherwise random starts
     (at least 5 m from the door, no overlaps).
 
     **State**: ``state()`` is the x, y of the five robots (robots that left are parked outside).
 
-    **Versions**: v0 — first release.
+    **Versions**: v0 — first release (the ``diff_drive`` robot option added without a
+    version bump: the default game is unchanged).
     """
 
     metadata: ClassVar[dict[str, Any]] = {**BatchOfOneEnv.metadata, "name": "room_v0"}

@@ -65,8 +65,8 @@ from altruism_mj.config import setting
 from altruism_mj.errors import ModelError
 from altruism_mj.games.clock import GameClock
 from altruism_mj.physics import BatchedSim
-from altruism_mj.robots import PLANAR_INTERFACE, PlanarDriver, load_robot_spec
-from altruism_mj.scene import AGENT_COLORS, load_scene_spec
+from altruism_mj.robots import planar_robot
+from altruism_mj.scene import build_scene
 
 AGENTS = ("r0", "r1", "r2", "r3", "r4")
 N_ROBOTS = 5
@@ -139,54 +139,47 @@ EXIT_Y = ROOM + WALL_THICKNESS + 0.15
 def build_model(config: RoomConfig) -> mujoco.MjModel:
     """The room with its door cut to ``door_width`` and five robots with contacts on.
 
-    Assembled with MjSpec as :func:`altruism_mj.scene.build_scene` does (one fresh robot spec
-    attached per agent at ``spawn_<agent>`` with the prefix ``<agent>/``), plus two edits before
-    compiling: the north wall's two segments are resized to leave the door gap, and each robot's
-    collision geoms get contype/conaffinity 1/1 and condim 1 (frictionless: a robot pressed to
-    a wall slides along it instead of sticking, and contacts are cheaper).
+    Assembled by :func:`altruism_mj.scene.build_scene` (point mass or diff drive, chosen by
+    ``robot``), with two edits before compiling: the north wall's two segments are resized to
+    leave the door gap, and each robot's one collision sphere (the geom whose contact bits
+    include 1; a diff drive's wheels and casters use bit 2, the floor's) gets contype and
+    conaffinity 1 and condim 1 (frictionless: a robot pressed to a wall slides along it instead
+    of sticking, and contacts are cheaper).
     """
-    spec = load_scene_spec("room")
-    spec.option.timestep = config.timestep
+    interface, _ = planar_robot(config.robot, config.timestep)
     half = config.door_width / 2.0
-    outer = ROOM + WALL_THICKNESS  # the segments reach the outer corners
-    for name, lo, hi in (
-        ("wall_north_west", -WALL_THICKNESS, DOOR[0] - half),
-        ("wall_north_east", DOOR[0] + half, outer),
-    ):
-        geom = spec.geom(name)
-        if geom is None:
-            raise ModelError(f"room scene has no geom named '{name}'")
-        geom.size = [(hi - lo) / 2.0, geom.size[1], geom.size[2]]
-        geom.pos = [(hi + lo) / 2.0, geom.pos[1], geom.pos[2]]
-    sill = spec.geom("door_sill")
-    if sill is not None:
-        sill.size = [half, sill.size[1], sill.size[2]]
-    for index, agent in enumerate(AGENTS):
-        site = spec.site(f"spawn_{agent}")
-        if site is None:
-            raise ModelError(f"room scene has no site named 'spawn_{agent}'")
-        robot_spec = load_robot_spec(config.robot, PLANAR_INTERFACE)
-        body = site.attach_body(robot_spec.body(PLANAR_INTERFACE.root_body), f"{agent}/", "")
-        colliding = 0
-        for geom in body.find_all(mujoco.mjtObj.mjOBJ_GEOM):
-            if geom.rgba[0] == geom.rgba[1] == geom.rgba[2]:
-                geom.rgba = AGENT_COLORS[index]
-            if geom.contype or geom.conaffinity:
-                if geom.type != mujoco.mjtGeom.mjGEOM_SPHERE:
-                    raise ModelError(
-                        f"robot '{config.robot}': the room needs sphere collision geoms, "
-                        f"'{geom.name}' is not one"
-                    )
-                geom.contype, geom.conaffinity, geom.condim = 1, 1, 1
-                colliding += 1
-        if colliding != 1:
-            raise ModelError(
-                f"robot '{config.robot}' needs exactly one collision sphere, has {colliding}"
-            )
-    try:
-        return spec.compile()
-    except Exception as exc:
-        raise ModelError(f"room with robot '{config.robot}' does not compile: {exc}") from None
+
+    def edit(spec: mujoco.MjSpec, bodies: list) -> None:
+        outer = ROOM + WALL_THICKNESS  # the segments reach the outer corners
+        for name, lo, hi in (
+            ("wall_north_west", -WALL_THICKNESS, DOOR[0] - half),
+            ("wall_north_east", DOOR[0] + half, outer),
+        ):
+            geom = spec.geom(name)
+            if geom is None:
+                raise ModelError(f"room scene has no geom named '{name}'")
+            geom.size = [(hi - lo) / 2.0, geom.size[1], geom.size[2]]
+            geom.pos = [(hi + lo) / 2.0, geom.pos[1], geom.pos[2]]
+        sill = spec.geom("door_sill")
+        if sill is not None:
+            sill.size = [half, sill.size[1], sill.size[2]]
+        for body in bodies:
+            colliding = 0
+            for geom in body.find_all(mujoco.mjtObj.mjOBJ_GEOM):
+                if (geom.contype | geom.conaffinity) & 1:
+                    if geom.type != mujoco.mjtGeom.mjGEOM_SPHERE:
+                        raise ModelError(
+                            f"robot '{config.robot}': the room needs sphere collision geoms, "
+                            f"'{geom.name}' is not one"
+                        )
+                    geom.contype, geom.conaffinity, geom.condim = 1, 1, 1
+                    colliding += 1
+            if colliding != 1:
+                raise ModelError(
+                    f"robot '{config.robot}' needs exactly one collision sphere, has {colliding}"
+                )
+
+    return build_scene("room", config.robot, AGENTS, interface, timestep=config.timestep, edit=edit)
 
 
 def terminal_rewards(
@@ -242,23 +235,20 @@ class RoomBatch:
         self.n_envs = n_envs
         model = build_model(config)
         self.sim = BatchedSim(model, n_envs, config.substeps, nthread=nthread)
-        self.driver = PlanarDriver(self.sim, AGENTS)
-        self.x_address = self.sim.joint_qpos_address([f"{a}/slide_x" for a in AGENTS])
-        self.y_address = self.sim.joint_qpos_address([f"{a}/slide_y" for a in AGENTS])
-        self.vx_address = self.sim.joint_dof_address([f"{a}/slide_x" for a in AGENTS])
-        self.vy_address = self.sim.joint_dof_address([f"{a}/slide_y" for a in AGENTS])
-        self.yaw_address = self.sim.joint_qpos_address([f"{a}/yaw" for a in AGENTS])
-        self.ctrl_columns = np.stack(
-            [self.driver._vx, self.driver._vy], axis=1
-        )  # (5, 2) velocity actuators of each robot
-        data = mujoco.MjData(model)  # once, to find where qpos = 0 puts each robot
-        mujoco.mj_kinematics(model, data)
+        _, driver = planar_robot(config.robot)
+        self.driver = driver(self.sim, AGENTS)  # point mass or diff drive: the same accessors
         bases = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, f"{a}/base") for a in AGENTS]
-        self.origin = data.xpos[bases, :2].copy()  # (5, 2) world xy at qpos = 0
         hulls = [
-            g for g in range(model.ngeom) if model.geom_contype[g] and model.geom_bodyid[g] in bases
+            g
+            for g in range(model.ngeom)
+            if model.geom_contype[g] & 1 and model.geom_bodyid[g] in bases
         ]
         self.robot_radius = float(model.geom_size[hulls[0], 0])
+        #: the collision sphere's centre in the root body: crashes are judged between these
+        self.hull_offset = model.geom_pos[hulls[0]].copy()
+        #: a slide-and-yaw robot keeps a hull on its yaw axis over its xy: skip the 3-D point
+        self._hull_is_xy = driver.upright and not self.hull_offset[:2].any()
+        self.command_speed = np.zeros((n_envs, N_ROBOTS))  # the speed each robot was told
         self.w = np.full(n_envs, 0.5)
         self.steps = np.zeros(n_envs, dtype=np.int64)
         self.in_room = np.zeros((n_envs, N_ROBOTS), dtype=bool)
@@ -273,17 +263,15 @@ class RoomBatch:
     # named accessors -------------------------------------------------------------------------
     def agent_xy(self, ids: np.ndarray | None = None) -> np.ndarray:
         """(n_envs, 5, 2) world x and y of r0 ... r4, m (rows ``ids`` only when given)."""
-        qpos = self.sim.qpos if ids is None else self.sim.qpos[ids]
-        return np.stack([qpos[:, self.x_address], qpos[:, self.y_address]], axis=-1) + self.origin
+        return self.driver.xy(ids)
 
-    def agent_vel(self) -> np.ndarray:
-        """(n_envs, 5, 2) world-frame velocity, m/s."""
-        qvel = self.sim.qvel
-        return np.stack([qvel[:, self.vx_address], qvel[:, self.vy_address]], axis=-1)
+    def agent_vel(self, ids: np.ndarray | None = None) -> np.ndarray:
+        """(n_envs, 5, 2) world-frame velocity, m/s (rows ``ids`` only when given)."""
+        return self.driver.velocity(ids)
 
     def agent_yaw(self) -> np.ndarray:
-        """(n_envs, 5) body yaw, rad (unwrapped)."""
-        return self.sim.qpos[:, self.yaw_address]
+        """(n_envs, 5) body yaw, rad."""
+        return self.driver.yaw()
 
     def time(self) -> np.ndarray:
         """(n_envs,) seconds since each environment's episode began."""
@@ -309,13 +297,10 @@ class RoomBatch:
             return
         starts = np.asarray(starts, dtype=np.float64).reshape(len(ids), N_ROBOTS, 2)
         self.sim.reset(ids)
-        qpos = self.sim.qpos
-        qpos[np.ix_(ids, self.x_address)] = starts[..., 0] - self.origin[:, 0]
-        qpos[np.ix_(ids, self.y_address)] = starts[..., 1] - self.origin[:, 1]
-        qpos[np.ix_(ids, self.yaw_address)] = np.pi / 2  # facing the door's wall
         self.sim.ctrl[ids] = 0.0
-        self.sim.ctrl[np.ix_(ids, self.driver._turn)] = np.pi / 2
         self.sim.qvel[ids] = 0.0
+        self.driver.set_pose(ids, starts, np.full(starts.shape[:2], np.pi / 2))  # facing north
+        self.command_speed[ids] = 0.0
         self.sim.forward(ids)
         self.steps[ids] = 0
         self.in_room[ids] = True
@@ -345,25 +330,20 @@ class RoomBatch:
         """Move robots (env[k], robot[k]) to their parking spots, at rest, commands off."""
         if not len(env):
             return
-        qpos, qvel, ctrl = self.sim.qpos, self.sim.qvel, self.sim.ctrl
-        qpos[env, self.x_address[robot]] = spots[robot, 0] - self.origin[robot, 0]
-        qpos[env, self.y_address[robot]] = spots[robot, 1] - self.origin[robot, 1]
-        qvel[env, self.vx_address[robot]] = 0.0
-        qvel[env, self.vy_address[robot]] = 0.0
-        ctrl[env, self.ctrl_columns[robot, 0]] = 0.0
-        ctrl[env, self.ctrl_columns[robot, 1]] = 0.0
+        self.driver.move_to(env, robot, spots[robot])
+        self.driver.halt(env, robot)
+        self.command_speed[env, robot] = 0.0
 
     def _may_touch(self, ids: np.ndarray, xy: np.ndarray) -> np.ndarray:
         """(len(ids),) whether two robots in the room could touch within one control period.
 
-        A first-order velocity servo never overshoots its command, so a robot's speed over the
-        period is at most max(current speed, commanded speed); a factor 1.5 and 5 cm of slack
-        cover contact pushes and wall bounces.
+        A first-order velocity servo never overshoots its command (nor does a wheel servo the
+        chassis speed it drives), so a robot's speed over the period is at most
+        max(current speed, commanded speed); a factor 1.5 and 5 cm of slack cover contact
+        pushes and wall bounces.
         """
-        vel = self.agent_vel()[ids]
-        command = np.hypot(self.sim.ctrl[ids][:, self.ctrl_columns[:, 0]],
-                           self.sim.ctrl[ids][:, self.ctrl_columns[:, 1]])  # fmt: skip
-        reach = np.maximum(np.hypot(vel[..., 0], vel[..., 1]), command)
+        vel = self.agent_vel(ids)
+        reach = np.maximum(np.hypot(vel[..., 0], vel[..., 1]), self.command_speed[ids])
         reach = 1.5 * reach * self.config.control_period + 0.05
         gap = np.linalg.norm(xy[:, :, None] - xy[:, None], axis=-1) - self.config.crash_distance
         inside = self.in_room[ids]
@@ -379,7 +359,8 @@ class RoomBatch:
         cfg = self.config
         xy = self.agent_xy(ids)
         inside = self.in_room[ids]
-        gap2 = ((xy[:, :, None] - xy[:, None]) ** 2).sum(-1)
+        hull = xy if self._hull_is_xy else self.driver.point(self.hull_offset, ids)
+        gap2 = ((hull[:, :, None] - hull[:, None]) ** 2).sum(-1)
         touching = (gap2 < cfg.crash_distance**2) & inside[:, :, None] & inside[:, None]
         touching[:, np.arange(N_ROBOTS), np.arange(N_ROBOTS)] = False
         crash = touching.any(axis=2)
@@ -427,11 +408,11 @@ class RoomBatch:
         before = self.exit_rank.copy()
         speed = cfg.speed * (np.asarray(go, dtype=bool) & self.in_room)
         self.driver.apply(np.asarray(heading, dtype=np.float64), speed)
+        self.command_speed = speed
         out = ~self.in_room  # robots that already left keep zero commands
         if out.any():
             e, r = np.nonzero(out)
-            self.sim.ctrl[e, self.ctrl_columns[r, 0]] = 0.0
-            self.sim.ctrl[e, self.ctrl_columns[r, 1]] = 0.0
+            self.driver.stop(e, r)
         if len(ids):
             xy0 = self.agent_xy(ids)
             near = np.ones(len(ids), bool) if self.exact else self._may_touch(ids, xy0)
