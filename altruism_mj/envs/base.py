@@ -6,17 +6,81 @@ physics and the rules a PettingZoo user sees are exactly those the FACL trainers
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Any, ClassVar
 
 import numpy as np
+from gymnasium import spaces
 from pettingzoo import ParallelEnv
+
+from altruism_mj.config import from_mapping
 
 
 class BatchOfOneEnv(ParallelEnv):
-    """A ParallelEnv over a batched core with ``n_envs = 1``; subclasses set ``_batch``."""
+    """A ParallelEnv over a batched core with ``n_envs = 1``.
+
+    A game's wrapper names its parts (``env_id``, ``config_class``, ``batch_class``,
+    ``agent_names``, ``test_starts``, ``start_shape``), builds its spaces in :meth:`_spaces`
+    and writes ``_observations``, ``step`` and ``state``; construction, spaces and ``reset``
+    (random, given or test-set starts) are shared here.
+    """
 
     metadata: ClassVar[dict[str, Any]] = {"render_modes": ["rgb_array"], "render_fps": 30}
+    env_id: ClassVar[str]
+    config_class: ClassVar[type]
+    batch_class: ClassVar[type]
+    agent_names: ClassVar[tuple[str, ...]]
+    test_starts: ClassVar[Callable[[], np.ndarray]]  # the game's shipped test set
+    start_shape: ClassVar[tuple[int, ...]]  # one game's starts, e.g. (agents, 2)
     _batch: Any
+
+    def __init__(
+        self,
+        render_mode: str | None = None,
+        w: float = 0.5,
+        camera: str = "angled",
+        width: int = 640,
+        height: int = 480,
+        **config: Any,
+    ):
+        self._setup_rendering(render_mode, camera, width, height)
+        self.config = from_mapping(self.config_class, config, f"{self.env_id} arguments")
+        self.possible_agents = list(self.agent_names)
+        self.agents: list[str] = []
+        self._batch = self.batch_class(1, self.config, nthread=1)
+        self._batch.w[:] = w
+        self._rng = np.random.default_rng()
+        self._action_space, self._observation_space, self.state_space = self._spaces()
+
+    def _spaces(self) -> tuple[spaces.Space, spaces.Space, spaces.Box]:
+        """(action space, observation space, state space); the same for every agent."""
+        raise NotImplementedError
+
+    def observation_space(self, agent: str) -> spaces.Space:
+        return self._observation_space
+
+    def action_space(self, agent: str) -> spaces.Space:
+        return self._action_space
+
+    def reset(self, seed: int | None = None, options: dict[str, Any] | None = None):
+        """Options: ``{"starts": array}`` (one game's starts) or ``{"test": k}`` (test game
+        k); otherwise starts drawn from the game's start distribution with the seeded stream."""
+        if seed is not None:
+            self._rng = np.random.default_rng(seed)
+            self._action_space.seed(seed)
+        options = options or {}
+        if "starts" in options:
+            starts = np.asarray(options["starts"], dtype=np.float64)
+        elif "test" in options:
+            starts = np.asarray(type(self).test_starts()[int(options["test"])])
+        else:
+            starts = self._batch.sample_starts(self._rng, 1)
+        self._batch.reset(np.array([0]), starts.reshape(1, *self.start_shape))
+        self.agents = list(self.agent_names)
+        return self._observations(), {a: {} for a in self.agent_names}
+
+    def _observations(self) -> dict[str, np.ndarray]:
+        raise NotImplementedError
 
     def _setup_rendering(
         self, render_mode: str | None, camera: str, width: int, height: int

@@ -7,7 +7,6 @@ from typing import Any, ClassVar
 import numpy as np
 from gymnasium import spaces
 
-from altruism_mj.config import from_mapping
 from altruism_mj.envs.base import BatchOfOneEnv
 from altruism_mj.games.hallway import AGENTS, REWARD_TERMS, HallwayBatch, HallwayConfig
 from altruism_mj.testsets import hallway_tests
@@ -52,50 +51,22 @@ class HallwayEnv(BatchOfOneEnv):
         "render_fps": 30,
     }
 
-    def __init__(
-        self,
-        render_mode: str | None = None,
-        w: float = 0.5,
-        camera: str = "angled",
-        width: int = 640,
-        height: int = 480,
-        **config: Any,
-    ):
-        self._setup_rendering(render_mode, camera, width, height)
-        self.config = from_mapping(HallwayConfig, config, "hallway-v0 arguments")
-        self.possible_agents = list(AGENTS)
-        self.agents: list[str] = []
-        self._batch = HallwayBatch(1, self.config, nthread=1)
-        self._batch.w[:] = w
-        self._rng = np.random.default_rng()
+    env_id = "hallway-v0"
+    config_class = HallwayConfig
+    batch_class = HallwayBatch
+    agent_names = AGENTS
+    test_starts = staticmethod(hallway_tests)
+    start_shape = (2,)
+
+    def _spaces(self) -> tuple[spaces.Space, spaces.Space, spaces.Box]:
         limit = float(self._batch.sim.model.actuator_ctrlrange[0, 1])
-        self._action_space = spaces.Box(-limit, limit, shape=(1,), dtype=np.float64)
-        self._observation_space = spaces.Box(-np.inf, np.inf, shape=(4,), dtype=np.float64)
-        self.state_space = spaces.Box(-np.inf, np.inf, shape=(4,), dtype=np.float64)
-
-    def observation_space(self, agent: str) -> spaces.Box:
-        return self._observation_space
-
-    def action_space(self, agent: str) -> spaces.Box:
-        return self._action_space
+        action = spaces.Box(-limit, limit, shape=(1,), dtype=np.float64)
+        observation = spaces.Box(-np.inf, np.inf, shape=(4,), dtype=np.float64)
+        return action, observation, spaces.Box(-np.inf, np.inf, shape=(4,), dtype=np.float64)
 
     def _observations(self) -> dict[str, np.ndarray]:
         obs = self._batch.observations()[0]
         return {a: obs[i].copy() for i, a in enumerate(AGENTS)}
-
-    def reset(self, seed: int | None = None, options: dict[str, Any] | None = None):
-        if seed is not None:
-            self._rng = np.random.default_rng(seed)
-        options = options or {}
-        if "starts" in options:
-            starts = np.asarray(options["starts"], dtype=np.float64).reshape(1, 2)
-        elif "test" in options:
-            starts = hallway_tests()[int(options["test"])].reshape(1, 2)
-        else:
-            starts = self._batch.sample_starts(self._rng, 1)
-        self._batch.reset(np.array([0]), starts)
-        self.agents = list(AGENTS)
-        return self._observations(), {a: {} for a in AGENTS}
 
     def step(self, actions: dict[str, Any]):
         if not self.agents:

@@ -7,7 +7,6 @@ from typing import Any, ClassVar
 import numpy as np
 from gymnasium import spaces
 
-from altruism_mj.config import from_mapping
 from altruism_mj.envs.base import BatchOfOneEnv
 from altruism_mj.games.room import AGENTS, REWARD_TERMS, RoomBatch, RoomConfig, door_heading
 from altruism_mj.testsets import room_tests
@@ -53,50 +52,21 @@ class RoomEnv(BatchOfOneEnv):
 
     metadata: ClassVar[dict[str, Any]] = {**BatchOfOneEnv.metadata, "name": "room_v0"}
 
-    def __init__(
-        self,
-        render_mode: str | None = None,
-        w: float = 0.5,
-        camera: str = "angled",
-        width: int = 640,
-        height: int = 480,
-        **config: Any,
-    ):
-        self._setup_rendering(render_mode, camera, width, height)
-        self.config = from_mapping(RoomConfig, config, "room-v0 arguments")
-        self.possible_agents = list(AGENTS)
-        self.agents: list[str] = []
-        self._batch = RoomBatch(1, self.config, nthread=1)
-        self._batch.w[:] = w
-        self._rng = np.random.default_rng()
-        self._action_space = spaces.Discrete(2)
-        self._observation_space = spaces.Box(-np.inf, np.inf, shape=(5,), dtype=np.float64)
-        self.state_space = spaces.Box(-np.inf, np.inf, shape=(10,), dtype=np.float64)
+    env_id = "room-v0"
+    config_class = RoomConfig
+    batch_class = RoomBatch
+    agent_names = AGENTS
+    test_starts = staticmethod(room_tests)
+    start_shape = (5, 2)
 
-    def observation_space(self, agent: str) -> spaces.Box:
-        return self._observation_space
-
-    def action_space(self, agent: str) -> spaces.Discrete:
-        return self._action_space
+    def _spaces(self) -> tuple[spaces.Space, spaces.Space, spaces.Box]:
+        observation = spaces.Box(-np.inf, np.inf, shape=(5,), dtype=np.float64)
+        state = spaces.Box(-np.inf, np.inf, shape=(10,), dtype=np.float64)
+        return spaces.Discrete(2), observation, state
 
     def _observations(self) -> dict[str, np.ndarray]:
         obs = self._batch.observations()[0]
         return {a: obs[i].copy() for i, a in enumerate(AGENTS)}
-
-    def reset(self, seed: int | None = None, options: dict[str, Any] | None = None):
-        if seed is not None:
-            self._rng = np.random.default_rng(seed)
-            self._action_space.seed(seed)
-        options = options or {}
-        if "starts" in options:
-            starts = np.asarray(options["starts"], dtype=np.float64).reshape(1, 5, 2)
-        elif "test" in options:
-            starts = room_tests()[int(options["test"])].reshape(1, 5, 2)
-        else:
-            starts = self._batch.sample_starts(self._rng, 1)
-        self._batch.reset(np.array([0]), starts)
-        self.agents = list(AGENTS)
-        return self._observations(), {a: {} for a in AGENTS}
 
     def step(self, actions: dict[str, Any]):
         if not self.agents:

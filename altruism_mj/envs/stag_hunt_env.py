@@ -7,7 +7,6 @@ from typing import Any, ClassVar
 import numpy as np
 from gymnasium import spaces
 
-from altruism_mj.config import from_mapping
 from altruism_mj.envs.base import BatchOfOneEnv
 from altruism_mj.games.stag_hunt import AGENTS, REWARD_TERMS, StagHuntBatch, StagHuntConfig
 from altruism_mj.testsets import stag_hunt_tests
@@ -45,51 +44,23 @@ class StagHuntEnv(BatchOfOneEnv):
 
     metadata: ClassVar[dict[str, Any]] = {**BatchOfOneEnv.metadata, "name": "stag_hunt_v0"}
 
-    def __init__(
-        self,
-        render_mode: str | None = None,
-        w: float = 0.5,
-        camera: str = "angled",
-        width: int = 640,
-        height: int = 480,
-        **config: Any,
-    ):
-        self._setup_rendering(render_mode, camera, width, height)
-        self.config = from_mapping(StagHuntConfig, config, "stag_hunt-v0 arguments")
-        self.possible_agents = list(AGENTS)
-        self.agents: list[str] = []
-        self._batch = StagHuntBatch(1, self.config, nthread=1)
-        self._batch.w[:] = w
-        self._rng = np.random.default_rng()
+    env_id = "stag_hunt-v0"
+    config_class = StagHuntConfig
+    batch_class = StagHuntBatch
+    agent_names = AGENTS
+    test_starts = staticmethod(stag_hunt_tests)
+    start_shape = (3, 2)
+
+    def _spaces(self) -> tuple[spaces.Space, spaces.Space, spaces.Box]:
         size = self.config.field_size
-        self._action_space = spaces.Box(-np.pi, np.pi, shape=(1,), dtype=np.float64)
-        self._observation_space = spaces.Box(0.0, size, shape=(6,), dtype=np.float64)
+        action = spaces.Box(-np.pi, np.pi, shape=(1,), dtype=np.float64)
+        observation = spaces.Box(0.0, size, shape=(6,), dtype=np.float64)
         low, high = np.r_[np.zeros(6), np.zeros(3)], np.r_[np.full(6, size), np.full(3, 2.0)]
-        self.state_space = spaces.Box(low, high, dtype=np.float64)
-
-    def observation_space(self, agent: str) -> spaces.Box:
-        return self._observation_space
-
-    def action_space(self, agent: str) -> spaces.Box:
-        return self._action_space
+        return action, observation, spaces.Box(low, high, dtype=np.float64)
 
     def _observations(self) -> dict[str, np.ndarray]:
         obs = np.clip(self._batch.observations()[0], 0.0, self.config.field_size)
         return {a: obs.copy() for a in AGENTS}
-
-    def reset(self, seed: int | None = None, options: dict[str, Any] | None = None):
-        if seed is not None:
-            self._rng = np.random.default_rng(seed)
-        options = options or {}
-        if "starts" in options:
-            starts = np.asarray(options["starts"], dtype=np.float64).reshape(1, 3, 2)
-        elif "test" in options:
-            starts = stag_hunt_tests()[int(options["test"])].reshape(1, 3, 2)
-        else:
-            starts = self._batch.sample_starts(self._rng, 1)
-        self._batch.reset(np.array([0]), starts)
-        self.agents = list(AGENTS)
-        return self._observations(), {a: {} for a in AGENTS}
 
     def step(self, actions: dict[str, Any]):
         if not self.agents:
