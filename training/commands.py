@@ -8,6 +8,7 @@ Each works on a run folder: ``config.json`` (game, seed, resolved experiment),
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import shutil
 import time
@@ -243,9 +244,7 @@ def finish_tune(
     if best_dir.exists():
         shutil.rmtree(best_dir)
     best_dir.mkdir(parents=True)
-    one_run = exp.__class__(
-        **{**exp.__dict__, "train": exp.train.__class__(**{**exp.train.__dict__, "runs": 1})}
-    )
+    one_run = dataclasses.replace(exp, train=dataclasses.replace(exp.train, runs=1))
     summary = train_run(game, one_run, best_genes, seed, best_dir, show_progress=True)
     actor = load_arrays(best_dir / "weights.npz")["actor"]
     passed = summary["passed"][0]

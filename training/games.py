@@ -58,56 +58,37 @@ def game_names() -> list[str]:
     return sorted(_REGISTRY)
 
 
+#: The built-in games and their experiment classes. ``training.<name>`` holds the experiment,
+#: AGENTS, GENES, train, evaluate and replay; ``altruism_mj.games.<name>`` its build_model;
+#: ``training.<name>_report`` its plot_test_game.
+_BUILTIN = (
+    ("hallway", "HallwayExperiment"),
+    ("stag_hunt", "StagHuntExperiment"),
+    ("room", "RoomExperiment"),
+)
+
+
 def _ensure_builtin() -> None:
-    if "hallway" not in _REGISTRY:
-        from altruism_mj.games import hallway as hallway_game
-        from training import hallway, hallway_report
+    """Register the built-in games on first use (imports deferred: the CLI starts fast)."""
+    from importlib import import_module
 
+    for name, experiment in _BUILTIN:
+        if name in _REGISTRY:
+            continue
+        game = import_module(f"altruism_mj.games.{name}")
+        learning = import_module(f"training.{name}")
+        report = import_module(f"training.{name}_report")
         register(
             GameLearning(
-                name="hallway",
-                experiment=hallway.HallwayExperiment,
-                agents=hallway.AGENTS,
-                genes=hallway.GENES,
-                train=hallway.train,
-                evaluate=hallway.evaluate,
-                report=hallway_report.plot_test_game,
-                replay=hallway.replay,
-                build_model=hallway_game.build_model,
-            )
-        )
-    if "stag_hunt" not in _REGISTRY:
-        from altruism_mj.games import stag_hunt as stag_hunt_game
-        from training import stag_hunt, stag_hunt_report
-
-        register(
-            GameLearning(
-                name="stag_hunt",
-                experiment=stag_hunt.StagHuntExperiment,
-                agents=stag_hunt.AGENTS,
-                genes=stag_hunt.GENES,
-                train=stag_hunt.train,
-                evaluate=stag_hunt.evaluate,
-                report=stag_hunt_report.plot_test_game,
-                replay=stag_hunt.replay,
-                build_model=stag_hunt_game.build_model,
-            )
-        )
-    if "room" not in _REGISTRY:
-        from altruism_mj.games import room as room_game
-        from training import room, room_report
-
-        register(
-            GameLearning(
-                name="room",
-                experiment=room.RoomExperiment,
-                agents=room.AGENTS,
-                genes=room.GENES,
-                train=room.train,
-                evaluate=room.evaluate,
-                report=room_report.plot_test_game,
-                replay=room.replay,
-                build_model=room_game.build_model,
+                name=name,
+                experiment=getattr(learning, experiment),
+                agents=learning.AGENTS,
+                genes=learning.GENES,
+                train=learning.train,
+                evaluate=learning.evaluate,
+                report=report.plot_test_game,
+                replay=learning.replay,
+                build_model=game.build_model,
             )
         )
 
