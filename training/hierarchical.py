@@ -81,17 +81,19 @@ class SlotFACL:
         index, strength = self.grid.fire(x)
         return index + (np.asarray(learner) * self.n_rules)[:, None], strength
 
+    # One numpy call per step where possible (these run every control step): np.add.reduce
+    # and FACL.clip are the same arithmetic as .sum and np.clip without their Python wrappers.
     def output(self, flat: np.ndarray, strength: np.ndarray) -> np.ndarray:
         """Greedy output of each slot, clipped to the output limits."""
-        u = (self.core.actor.ravel()[flat] * strength).sum(axis=1)
-        return np.clip(u, *self.core.output_limits)
+        u = np.add.reduce(self.core.actor.ravel().take(flat) * strength, axis=1)
+        return self.core.clip(u)
 
     def value(self, flat: np.ndarray, strength: np.ndarray) -> np.ndarray:
-        return (self.core.critic.ravel()[flat] * strength).sum(axis=1)
+        return np.add.reduce(self.core.critic.ravel().take(flat) * strength, axis=1)
 
     def explore(self, u: np.ndarray, learner: np.ndarray, noise: np.ndarray) -> np.ndarray:
         """u' = u + sigma N(0, 1), clipped, with each slot's learner's sigma."""
-        return np.clip(u + self.core.sigma[learner] * noise, *self.core.output_limits)
+        return self.core.clip(u + self.core.sigma.take(learner) * noise)
 
     def update(
         self,
@@ -103,7 +105,7 @@ class SlotFACL:
         learner: np.ndarray,
     ) -> np.ndarray:
         """One TD step per slot (value_next already 0 where terminal); returns delta."""
-        delta = reward + self.core.gamma[learner] * value_next - self.value(flat, strength)
+        delta = reward + self.core.gamma.take(learner) * value_next - self.value(flat, strength)
         np.add.at(self.core.critic.ravel(), flat, (self.core.alpha * delta)[:, None] * strength)
         step = self.core.beta * delta * exploration
         np.add.at(self.core.actor.ravel(), flat, step[:, None] * strength)
@@ -156,8 +158,13 @@ class LowLevelPolicies:
         shape = np.shape(which)
         index, strength = self.grid.fire(xy.reshape(-1, 2))
         rows = np.asarray(which).reshape(-1)
-        u = (self.actor[rows[:, None], index] * strength).sum(axis=1)
-        return (self.centre[rows] + np.clip(u, -np.pi, np.pi)).reshape(shape)
+        # one flat gather (row * n_rules + rule), the same numbers as actor[rows, index]
+        index += (rows * self.grid.n_rules)[:, None]
+        u = np.add.reduce(self.actor.ravel().take(index) * strength, axis=1)
+        np.maximum(u, -np.pi, out=u)
+        np.minimum(u, np.pi, out=u)
+        u += self.centre.take(rows)
+        return u.reshape(shape)
 
 
 def segment_reaches(x0: np.ndarray, x1: np.ndarray, goal: np.ndarray, radius: float) -> np.ndarray:
@@ -369,7 +376,7 @@ class HighLevelPolicy:
         flat, strength = self.facl.fire(obs[slots], learner)
         if noise is not None:
             closing = self.pending[slots]
-            if closing.any():
+            if np.count_nonzero(closing):
                 c = slots[closing]
                 delta = self.facl.update(
                     self.flat[c],

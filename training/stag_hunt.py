@@ -221,18 +221,19 @@ def train(
                 noise[r] = rng.standard_normal((NOISE_BLOCK, per_run * 3))
             noise_pos = 0
         deciding = (live & (env.steps % decision_steps == 0))[:, None] & (env.committed == NONE)
-        if deciding.any():
-            obs = np.repeat(env.observations(), 3, axis=0)
+        xy = env.agent_xy()  # (n_envs, 3, 2); the HLPs' observations are its rows, flattened
+        if np.count_nonzero(deciding):
+            obs = np.repeat(xy.reshape(n_envs, 6), 3, axis=0)
             out = hlp.decide(obs, deciding.ravel(), noise[:, noise_pos].ravel())
             choice = choose_llp(out).reshape(n_envs, 3)
         noise_pos += 1
-        heading = llps.heading(choice, env.agent_xy())
+        heading = llps.heading(choice, xy)
         ids = np.flatnonzero(live)
         step = env.step(heading, ids)
         env_steps += len(ids) * env.sim.substeps
-        hlp.collect(step.reward.ravel())
         done = step.terminated | step.truncated
-        if done.any():
+        if np.count_nonzero(done):  # rewards are paid only when a game ends (0 otherwise)
+            hlp.collect(step.reward.ravel())
             hlp.finish(np.repeat(done, 3))
             finished = np.flatnonzero(done)
             runs_f = run_of_env[finished]  # sorted, since environments are run-major

@@ -305,9 +305,12 @@ class StagHuntBatch:
 
         Committed agents stay put. Environments outside ``ids`` do not move and get zero reward.
         """
+        # Few numpy calls (this runs every control step): np.add.reduce and maximum/minimum
+        # are the same arithmetic as .sum and np.clip without their Python wrappers, and the
+        # commitment and terminal bookkeeping run only in the steps that need them.
         cfg = self.config
-        if ids is None:
-            stepping = np.ones(self.n_envs, dtype=bool)
+        if ids is None or len(ids) == self.n_envs:  # ids are sorted and unique
+            stepping = None
         else:
             stepping = np.zeros(self.n_envs, dtype=bool)
             stepping[ids] = True
@@ -315,26 +318,36 @@ class StagHuntBatch:
         x0 = self.agent_xy()
         self.move(heading, free, ids)
         x1 = self.agent_xy()
-        self.steps += stepping
+        self.steps += 1 if stepping is None else stepping
 
         # closest approach to each goal along the segment travelled: (n, 3, goal)
         seg = x1 - x0
-        rel = self.goals[None, None] - x0[:, :, None]
-        length2 = (seg * seg).sum(-1)[..., None]
-        along = np.clip((rel * seg[:, :, None]).sum(-1) / np.maximum(length2, 1e-12), 0.0, 1.0)
-        gap = rel - along[..., None] * seg[:, :, None]
-        reached = (gap * gap).sum(-1) <= cfg.capture_radius**2
-        first = np.where(reached, along, np.inf).argmin(-1)  # the goal reached first
-        arrived = reached.any(-1) & free & stepping[:, None]
-        code = np.where(first == 0, STAG, BERRIES)
-        self.committed = np.where(arrived, code, self.committed)
-        self.arrival_step = np.where(arrived, self.steps[:, None], self.arrival_step)
+        rel = self.goals - x0[:, :, None]
+        seg_goal = seg[:, :, None]
+        length2 = np.add.reduce(seg * seg, axis=-1)[..., None]
+        along = np.add.reduce(rel * seg_goal, axis=-1) / np.maximum(length2, 1e-12)
+        np.maximum(along, 0.0, out=along)
+        np.minimum(along, 1.0, out=along)
+        gap = rel - along[..., None] * seg_goal
+        reached = np.add.reduce(gap * gap, axis=-1) <= cfg.capture_radius**2
+        arrived = np.logical_or.reduce(reached, axis=-1)
+        arrived &= free
+        if stepping is not None:
+            arrived &= stepping[:, None]
+        if np.count_nonzero(arrived):
+            first = np.where(reached, along, np.inf).argmin(-1)  # the goal reached first
+            code = np.where(first == 0, STAG, BERRIES)
+            self.committed = np.where(arrived, code, self.committed)
+            self.arrival_step = np.where(arrived, self.steps[:, None], self.arrival_step)
 
-        everyone = (self.committed != NONE).all(axis=1)
-        terminated = stepping & everyone
-        truncated = stepping & ~everyone & (self.steps >= cfg.max_steps)
+        everyone = np.logical_and.reduce(self.committed != NONE, axis=1)
+        terminated = everyone if stepping is None else stepping & everyone
+        truncated = ~everyone
+        truncated &= self.steps >= cfg.max_steps
+        if stepping is not None:
+            truncated &= stepping
         done = terminated | truncated
-        if done.any():
+        if np.count_nonzero(done):
             reward, terms = terminal_rewards(self.committed, self.w, cfg)
             keep = done[:, None]
             terms = {k: np.where(keep, v, 0.0) for k, v in terms.items()}
