@@ -49,7 +49,7 @@ import mujoco
 import numpy as np
 
 from altruism_mj.config import setting
-from altruism_mj.errors import ConfigError, ModelError
+from altruism_mj.errors import ModelError
 from altruism_mj.games.clock import GameClock
 from altruism_mj.physics import BatchedSim
 from altruism_mj.robots import PLANAR_INTERFACE, planar_robot
@@ -139,12 +139,7 @@ def build_model(config: StagHuntConfig) -> mujoco.MjModel:
     fenced by limits on the slide joints, so no agent leaves [0, field_size]^2 (there are no
     contacts in this scene).
     """
-    interface, driver = planar_robot(config.robot)
-    if driver.max_timestep is not None and config.timestep > driver.max_timestep:
-        raise ConfigError(
-            f"robot '{config.robot}' needs game.timestep <= {driver.max_timestep} s "
-            f"(wheel contact), got {config.timestep}"
-        )
+    interface, _ = planar_robot(config.robot, config.timestep)
     model = build_scene("stag_field", config.robot, AGENTS, interface, timestep=config.timestep)
     for goal in GOALS:
         site = _ids(model, mujoco.mjtObj.mjOBJ_SITE, [goal])[0]
