@@ -306,15 +306,55 @@ class DiffDriveDriver:
         qpos[env, self._root[agent] + 1] = xy[:, 1]
 
 
-PLANAR_ROBOTS = ((PLANAR_INTERFACE, PlanarDriver), (DIFF_DRIVE_INTERFACE, DiffDriveDriver))
+#: The kinds of planar robot the stag hunt and the room can drive, tried in order: each is an
+#: interface (the elements a file must have) and the driver class that moves such a robot.
+PLANAR_ROBOTS: list[tuple[RobotInterface, type]] = [
+    (PLANAR_INTERFACE, PlanarDriver),
+    (DIFF_DRIVE_INTERFACE, DiffDriveDriver),
+]
+_LOADED_ENTRY_POINTS = False
+
+
+def register_planar_robot(interface: RobotInterface, driver: type) -> None:
+    """Teach the planar games a new kind of robot, from a user's package.
+
+    Files that offer ``interface`` are then driven by ``driver(sim, agents, interface)``, which
+    must offer :class:`PlanarDriver`'s accessors (``xy``, ``yaw``, ``velocity``, ``point``,
+    ``apply``, ``set_pose``, ``move_to``, ``stop``, ``halt``, ``write_pose``) and the class
+    attributes ``max_timestep`` and ``upright``. Registered kinds are tried before the built-in
+    ones. A package can also declare an entry point in the group ``altruism_mj.robots`` whose
+    object, called without arguments, calls this function.
+    """
+    missing = [name for name in _DRIVER_API if not hasattr(driver, name)]
+    if missing:
+        raise TypeError(f"driver {driver.__name__} lacks {', '.join(missing)}")
+    PLANAR_ROBOTS.insert(0, (interface, driver))
+
+
+_DRIVER_API = (
+    "xy", "yaw", "velocity", "point", "apply", "set_pose", "move_to", "stop", "halt",
+    "write_pose", "max_timestep", "upright",
+)  # fmt: skip
+
+
+def _load_entry_points() -> None:
+    global _LOADED_ENTRY_POINTS
+    if _LOADED_ENTRY_POINTS:
+        return
+    _LOADED_ENTRY_POINTS = True
+    from importlib.metadata import entry_points
+
+    for entry in entry_points(group="altruism_mj.robots"):
+        entry.load()()
 
 
 def planar_robot(robot: str | Path, timestep: float | None = None) -> tuple[RobotInterface, type]:
-    """The interface and driver class of a planar mobile robot file: point mass or diff drive.
+    """The interface and driver class of a planar mobile robot file (point mass, diff drive or
+    a registered kind).
 
-    The file is recognised by its joints; one that fits neither is refused naming what the
-    closest interface misses. With ``timestep``, a robot whose driver needs a finer physics
-    step (wheel contact) is refused naming the limit.
+    The file is recognised by its joints and actuators; one that fits none is refused naming
+    what the point-mass interface misses. With ``timestep``, a robot whose driver needs a finer
+    physics step (wheel contact) is refused naming the limit.
     """
     interface, driver = _recognise(robot)
     if timestep is not None and driver.max_timestep is not None and timestep > driver.max_timestep:
@@ -326,16 +366,19 @@ def planar_robot(robot: str | Path, timestep: float | None = None) -> tuple[Robo
 
 
 def _recognise(robot: str | Path) -> tuple[RobotInterface, type]:
-    errors = []
+    _load_entry_points()
+    errors = {}
     for interface, driver in PLANAR_ROBOTS:
         try:
             load_robot_spec(robot, interface)
         except ModelError as exc:
-            errors.append(str(exc))
+            if "malformed" in str(exc):
+                raise
+            errors[interface] = str(exc)
             continue
         return interface, driver
-    if any("malformed" in e for e in errors):
-        raise ModelError(errors[0])
-    raise ModelError(
-        f"{errors[0]} (nor is it a diff-drive robot: {errors[1].split(' has ', 1)[-1]})"
-    )
+    message = errors[PLANAR_INTERFACE]
+    wheeled = errors[DIFF_DRIVE_INTERFACE].split(" has ", 1)[-1]
+    others = len(errors) - 2
+    extra = f"; nor any of {others} registered kind(s)" if others else ""
+    raise ModelError(f"{message} (nor is it a diff-drive robot: {wheeled}{extra})")

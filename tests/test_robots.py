@@ -4,9 +4,12 @@ from __future__ import annotations
 
 import mujoco
 import numpy as np
+import pytest
 
+from altruism_mj.errors import ModelError
 from altruism_mj.physics import BatchedSim
 from altruism_mj.robots import DIFF_DRIVE_INTERFACE, DiffDriveDriver, load_robot_spec
+from tests.conftest import ROOT
 
 FLOOR = """<mujoco><option timestep="0.002"/><worldbody>
 <geom name="floor" type="plane" size="20 20 0.1" contype="0" conaffinity="2"/>
@@ -61,8 +64,6 @@ def test_stag_hunt_runs_with_the_diff_drive_robot():
 
 
 def test_wheeled_robot_refuses_a_coarse_timestep():
-    import pytest
-
     from altruism_mj.errors import ConfigError
     from altruism_mj.games.stag_hunt import StagHuntConfig, build_model
 
@@ -98,3 +99,42 @@ def test_diff_drive_reaches_a_goal_5_m_away_within_the_point_mass_time_plus_half
         wheeled = _time_to_goal("diff_drive", goal)
         assert 4.5 <= point_mass <= 6.5  # 5 m at 1 m/s, plus the servos' lag
         assert wheeled <= 1.5 * point_mass, (goal, wheeled, point_mass)
+
+
+def test_a_registered_robot_kind_drives_the_stag_hunt_and_the_room(tmp_path):
+    """A user's robot with its own element names and driver, registered from outside."""
+    from altruism_mj import robots
+    from altruism_mj.games import room
+    from altruism_mj.games.stag_hunt import StagHuntConfig, follow, nearest_two_hunt, play
+    from altruism_mj.testsets import room_tests, stag_hunt_tests
+
+    source = (ROOT / "models" / "robots" / "point_mass.xml").read_text()
+    renames = {"slide_x": "px", "slide_y": "py", '"yaw"': '"heading"'}
+    renames |= {"vel_x": "drive_x", "vel_y": "drive_y", '"turn"': '"steer"'}
+    for old, new in renames.items():
+        source = source.replace(old, new)
+    path = tmp_path / "renamed.xml"
+    path.write_text(source)
+    interface = robots.RobotInterface(
+        joints=("px", "py", "heading"), actuators=("drive_x", "drive_y", "steer")
+    )
+
+    class RenamedDriver(robots.PlanarDriver):
+        def __init__(self, sim, agents, interface=interface):
+            super().__init__(sim, agents, interface)
+
+    with pytest.raises(ModelError, match="has no joint named 'slide_x'"):
+        robots.planar_robot(path)  # unknown until registered
+    robots.register_planar_robot(interface, RenamedDriver)
+    try:
+        assert robots.planar_robot(path) == (interface, RenamedDriver)
+        config = StagHuntConfig(robot=str(path))
+        starts = stag_hunt_tests()
+        passed = play(config, starts, follow(config, nearest_two_hunt(config, starts)))
+        assert passed.success.mean() == 1.0  # as the point mass it copies
+        kind = room.play(room.RoomConfig(robot=str(path)), room_tests()[:6], room.polite(1.0))
+        assert kind.success.all()  # the room finds its one collision sphere as well
+    finally:
+        robots.PLANAR_ROBOTS.remove((interface, RenamedDriver))
+    with pytest.raises(TypeError, match="lacks"):
+        robots.register_planar_robot(interface, object)
