@@ -40,10 +40,15 @@ class FuzzyGrid:
         # [1 - upper_weight, upper_weight]; laid out (n_inputs, 2^n) for the product below
         self._columns = np.ascontiguousarray((np.arange(n_inputs) + n_inputs * self._bits).T)
 
-    def fire(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def fire(
+        self, x: np.ndarray, offsets: np.ndarray | None = None
+    ) -> tuple[np.ndarray, np.ndarray]:
         """Firing of the 2^n active rules for inputs ``x`` (..., n_inputs).
 
         Returns ``index`` (..., 2^n) int64 and ``strength`` (..., 2^n) summing to 1.
+        ``offsets`` (integers broadcasting against ``index``, from :meth:`corner_offsets`)
+        replaces the plain corner offsets, so that callers that index flattened weight tables
+        get ``index + their row offset`` without a further call.
         """
         # One numpy call per line, on small arrays: this runs once per control step of every
         # training, so its cost is the number of calls. The arithmetic (clip, shift, scale,
@@ -54,13 +59,18 @@ class FuzzyGrid:
         t *= self._scale
         lower = np.minimum(t.astype(np.int64), self._top)
         upper_weight = t - lower  # membership of the upper MF, in [0, 1]
-        index = (lower @ self.strides)[..., None] + self._offsets
+        index = (lower @ self.strides)[..., None] + (self._offsets if offsets is None else offsets)
         factors = np.concatenate((1.0 - upper_weight, upper_weight), axis=-1)
         corners = factors.take(self._columns, axis=-1)  # (..., n_inputs, 2^n)
-        strength = corners[..., 0, :].copy()
-        for i in range(1, self.n_inputs):  # over inputs (n <= 6), never over rules
-            strength *= corners[..., i, :]
+        # the product over inputs, in input order: a reduction along a non-last axis multiplies
+        # each output element by the factors one input after the other (exactly corner 0, then
+        # *= corner 1, ...), in one call
+        strength = np.multiply.reduce(corners, axis=-2)
         return index, strength
+
+    def corner_offsets(self, row_offsets: np.ndarray) -> np.ndarray:
+        """Offsets for :meth:`fire` that add ``row_offsets`` (rows, 1) to every rule index."""
+        return np.asarray(row_offsets, dtype=np.int64) + self._offsets
 
 
 def memberships(grid: FuzzyGrid, x: np.ndarray) -> list[np.ndarray]:

@@ -124,7 +124,7 @@ def train(
     )
     streams = [np.random.default_rng(s) for s in seeds]
     starts = np.stack([env.sample_starts(rng, episodes) for rng in streams])  # (runs, episodes, 2)
-    noise = np.empty((NOISE_BLOCK, runs, 2))  # step-major: one step's noise is contiguous
+    noise = np.empty((NOISE_BLOCK, runs * 2))  # step-major: one step's noise is one row
     noise_pos = NOISE_BLOCK
 
     episode = np.zeros(runs, dtype=np.int64)
@@ -135,7 +135,8 @@ def train(
     all_runs = np.arange(runs)
     substeps = env.sim.substeps
     env.reset(all_runs, starts[:, 0])
-    flat, strength = _fire(grid, facl, env)
+    offsets = grid.corner_offsets(facl.flat_index(np.zeros((2 * runs, 1), dtype=np.int64)))
+    flat, strength = _fire(grid, offsets, env)
     env_steps = 0
     control_step = 0
 
@@ -152,15 +153,15 @@ def train(
     while n_active:
         if noise_pos == NOISE_BLOCK:
             for r, rng in enumerate(streams):  # once per NOISE_BLOCK steps, not per step
-                noise[:, r] = rng.standard_normal((NOISE_BLOCK, 2))
+                noise[:, 2 * r : 2 * r + 2] = rng.standard_normal((NOISE_BLOCK, 2))
             noise_pos = 0
         u, value, weights = facl.act(flat, strength)
-        u_taken = facl.explore(u, noise[noise_pos].reshape(-1))
+        u_taken = facl.explore(u, noise[noise_pos])
         noise_pos += 1
         check_finite(u_taken, control_step, describe, "action")  # before MuJoCo sees it
         step = env.step(u_taken.reshape(runs, 2), ids)
         env_steps += n_active * substeps
-        flat_next, strength_next = _fire(grid, facl, env)
+        flat_next, strength_next = _fire(grid, offsets, env)
         value_next = facl.value(flat_next, strength_next)
         done = step.terminated | step.truncated
         any_done = np.count_nonzero(done) > 0
@@ -212,9 +213,9 @@ def train(
     )
 
 
-def _fire(grid: FuzzyGrid, facl: FACL, env: HallwayBatch) -> tuple[np.ndarray, np.ndarray]:
-    index, strength = grid.fire(env.observations().reshape(-1, 4))
-    return facl.flat_index(index), strength
+def _fire(grid: FuzzyGrid, offsets: np.ndarray, env: HallwayBatch) -> tuple[np.ndarray, np.ndarray]:
+    """Fired rules of every agent as indices into the FACL's flat tables, and strengths."""
+    return grid.fire(env.observations().reshape(-1, 4), offsets)
 
 
 @dataclass

@@ -93,7 +93,7 @@ class SlotFACL:
 
     def explore(self, u: np.ndarray, learner: np.ndarray, noise: np.ndarray) -> np.ndarray:
         """u' = u + sigma N(0, 1), clipped, with each slot's learner's sigma."""
-        return self.core.clip(u + self.core.sigma.take(learner) * noise)
+        return self.core.clip(u + self.core.sigma[learner] * noise)
 
     def update(
         self,
@@ -105,7 +105,7 @@ class SlotFACL:
         learner: np.ndarray,
     ) -> np.ndarray:
         """One TD step per slot (value_next already 0 where terminal); returns delta."""
-        delta = reward + self.core.gamma.take(learner) * value_next - self.value(flat, strength)
+        delta = reward + self.core.gamma[learner] * value_next - self.value(flat, strength)
         np.add.at(self.core.critic.ravel(), flat, (self.core.alpha * delta)[:, None] * strength)
         step = self.core.beta * delta * exploration
         np.add.at(self.core.actor.ravel(), flat, step[:, None] * strength)
@@ -158,12 +158,10 @@ class LowLevelPolicies:
         shape = np.shape(which)
         index, strength = self.grid.fire(xy.reshape(-1, 2))
         rows = np.asarray(which).reshape(-1)
-        # one flat gather (row * n_rules + rule), the same numbers as actor[rows, index]
-        index += (rows * self.grid.n_rules)[:, None]
-        u = np.add.reduce(self.actor.ravel().take(index) * strength, axis=1)
-        np.maximum(u, -np.pi, out=u)
+        u = np.add.reduce(self.actor[rows[:, None], index] * strength, axis=1)
+        np.maximum(u, -np.pi, out=u)  # np.clip(u, -pi, pi) without its Python wrapper
         np.minimum(u, np.pi, out=u)
-        u += self.centre.take(rows)
+        u += self.centre[rows]
         return u.reshape(shape)
 
 
