@@ -207,7 +207,8 @@ def report_run(path: Path, game: GameLearning, exp: Any, test: int, run: int) ->
     _check_test(test, rollout.passed.shape[1])
     written = game.report(exp, rollout, test, path) if game.report else []
     if "together" in weights:
-        written.append(plot_training_curve(weights["together"], path / "training_curve.png"))
+        curve = path / "training_curve.png"
+        written.append(plot_training_curve(weights["together"], curve, outcome=game.outcome))
     return written
 
 

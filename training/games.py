@@ -29,6 +29,7 @@ class GameLearning:
     report: Callable[..., list[str]] | None = None  # (exp, rollout, test, out_dir) -> files
     replay: Callable[..., Any] | None = None  # (exp, rollout, test) -> (model, times, qpos)
     build_model: Callable[..., Any] | None = None  # (exp.game) -> MjModel, to check configs early
+    outcome: str = "passed"  # what a good training episode is, for the training-curve label
 
     def check(self, exp: Any) -> None:
         """Build the game's model once, so a bad robot or scene fails before any work starts."""
@@ -58,13 +59,13 @@ def game_names() -> list[str]:
     return sorted(_REGISTRY)
 
 
-#: The built-in games and their experiment classes. ``training.<name>`` holds the experiment,
-#: AGENTS, GENES, train, evaluate and replay; ``altruism_mj.games.<name>`` its build_model;
-#: ``training.<name>_report`` its plot_test_game.
+#: The built-in games, their experiment classes and their good training outcome.
+#: ``training.<name>`` holds the experiment, AGENTS, GENES, train, evaluate and replay;
+#: ``altruism_mj.games.<name>`` its build_model; ``training.<name>_report`` its plot_test_game.
 _BUILTIN = (
-    ("hallway", "HallwayExperiment"),
-    ("stag_hunt", "StagHuntExperiment"),
-    ("room", "RoomExperiment"),
+    ("hallway", "HallwayExperiment", "finished together"),
+    ("stag_hunt", "StagHuntExperiment", "two on the stag, one on berries"),
+    ("room", "RoomExperiment", "all five out, no crash"),
 )
 
 
@@ -72,7 +73,7 @@ def _ensure_builtin() -> None:
     """Register the built-in games on first use (imports deferred: the CLI starts fast)."""
     from importlib import import_module
 
-    for name, experiment in _BUILTIN:
+    for name, experiment, outcome in _BUILTIN:
         if name in _REGISTRY:
             continue
         game = import_module(f"altruism_mj.games.{name}")
@@ -89,6 +90,7 @@ def _ensure_builtin() -> None:
                 report=report.plot_test_game,
                 replay=learning.replay,
                 build_model=game.build_model,
+                outcome=outcome,
             )
         )
 

@@ -46,8 +46,10 @@ def plot_test_game(exp, rollout, test: int, out_dir: Path, run: int = 0) -> list
     return written
 
 
-def plot_training_curve(together: np.ndarray, out_path: Path, window: int = 100) -> str:
-    """Rate of finishing together during training (moving average), one line per run."""
+def plot_training_curve(
+    together: np.ndarray, out_path: Path, window: int = 100, outcome: str = "finished together"
+) -> str:
+    """Rate of the game's good outcome during training (moving average), one line per run."""
     fig, ax = plt.subplots(figsize=(6.4, 4.0), dpi=120)
     window = max(1, min(window, together.shape[1]))
     kernel = np.ones(window) / window
@@ -60,7 +62,7 @@ def plot_training_curve(together: np.ndarray, out_path: Path, window: int = 100)
             label=f"run {r}" if r < 8 else None,
         )
     ax.set_xlabel("training episode")
-    ax.set_ylabel(f"finished together (moving mean over {window})")
+    ax.set_ylabel(f"{outcome} (moving mean over {window})")
     ax.set_ylim(-0.02, 1.02)
     ax.grid(alpha=0.3)
     if together.shape[0] <= 8:
