@@ -12,6 +12,7 @@ import mujoco
 import numpy as np
 
 from altruism_mj.errors import AltruismError
+from altruism_mj.gl import offscreen_renderer
 
 
 def render_frames(
@@ -31,7 +32,7 @@ def render_frames(
     height = min(height, model.vis.global_.offheight)
     data = mujoco.MjData(model)
     frames = np.empty((len(qpos), height, width, 3), dtype=np.uint8)
-    with mujoco.Renderer(model, height=height, width=width) as renderer:
+    with offscreen_renderer(model, height, width) as renderer:
         for i, q in enumerate(qpos):
             data.qpos[:] = q
             mujoco.mj_forward(model, data)

@@ -132,3 +132,27 @@ def test_room_env_all_go_crashes_a_test_game():
         _, _, _, _, infos = env.step(dict.fromkeys(env.agents, 1))
     assert any(info["crashed"] for info in infos.values())
     assert not infos["r0"]["success"]
+
+
+def test_mujoco_imported_first_gives_a_one_line_rendering_error():
+    """Without a display, mujoco picks its GL backend at import: too late for altruism_mj."""
+    import os
+    import subprocess
+    import sys
+
+    script = (
+        "import mujoco, altruism_mj\n"
+        "from altruism_mj import envs\n"
+        "env = envs.make('hallway', render_mode='rgb_array')\n"
+        "env.reset(seed=0)\n"
+        "try:\n"
+        "    env.render()\n"
+        "except altruism_mj.errors.AltruismError as exc:\n"
+        "    print('ERROR', exc)\n"
+    )
+    drop = ("MUJOCO_GL", "PYOPENGL_PLATFORM", "DISPLAY", "WAYLAND_DISPLAY")
+    env = {k: v for k, v in os.environ.items() if k not in drop}
+    out = subprocess.run(
+        [sys.executable, "-c", script], capture_output=True, text=True, env=env, timeout=120
+    )
+    assert "ERROR no OpenGL context" in out.stdout and "import altruism_mj first" in out.stdout

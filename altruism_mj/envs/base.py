@@ -6,6 +6,7 @@ physics and the rules a PettingZoo user sees are exactly those the FACL trainers
 
 from __future__ import annotations
 
+import weakref
 from collections.abc import Callable
 from typing import Any, ClassVar
 
@@ -14,6 +15,7 @@ from gymnasium import spaces
 from pettingzoo import ParallelEnv
 
 from altruism_mj.config import from_mapping
+from altruism_mj.gl import offscreen_renderer
 
 
 class BatchOfOneEnv(ParallelEnv):
@@ -101,7 +103,9 @@ class BatchOfOneEnv(ParallelEnv):
         if self._renderer is None:
             width = min(self._size[0], model.vis.global_.offwidth)
             height = min(self._size[1], model.vis.global_.offheight)
-            self._renderer = mujoco.Renderer(model, height=height, width=width)
+            self._renderer = offscreen_renderer(model, height, width)
+            # an env left open is closed at exit, before the GL libraries are torn down
+            self._close_at_exit = weakref.finalize(self, self._renderer.close)
         data = self._batch.sim.get_data(0)
         mujoco.mj_forward(model, data)
         self._renderer.update_scene(data, camera=self._camera)
@@ -109,7 +113,7 @@ class BatchOfOneEnv(ParallelEnv):
 
     def close(self) -> None:
         if getattr(self, "_renderer", None) is not None:
-            self._renderer.close()
+            self._close_at_exit()  # closes the renderer once
             self._renderer = None
 
     def _finish(self, terminated: bool, truncated: bool) -> tuple[dict[str, bool], dict[str, bool]]:
