@@ -20,6 +20,7 @@ from altruism_mj.testsets import HALLWAY_VERSION, hallway_tests
 from training.config import GAConfig, RepeatConfig, TrainConfig
 from training.facl import FACL, check_finite
 from training.fuzzy import FuzzyGrid
+from training.trained import TrainedBatch
 
 GENES = ("gamma_sharon", "gamma_diana", "w", "sigma")
 NOISE_BLOCK = 512  # control steps of noise drawn per run at a time
@@ -68,23 +69,8 @@ class HallwayExperiment:
     test_version: int = setting(HALLWAY_VERSION, "version of the fixed test set", lo=1)
 
 
-@dataclass
-class TrainedHallway:
-    """The outcome of one batched training: weights per run and agent, plus learning curves."""
-
-    actor: np.ndarray  # (runs, 2, n_rules)
-    critic: np.ndarray  # (runs, 2, n_rules)
-    genes: list[dict[str, float]]
-    together: np.ndarray  # (runs, episodes) bool: did training episode k finish together
-    episode_steps: np.ndarray  # (runs, episodes) control steps per episode
-    env_steps: int  # physics steps summed over the batch
-    wall_seconds: float
-    substeps: int = 1
-
-    @property
-    def env_steps_per_run(self) -> np.ndarray:
-        """(runs,) physics steps of each run's training."""
-        return self.episode_steps.sum(axis=1) * self.substeps
+class TrainedHallway(TrainedBatch):
+    """The hallway: actor and critic (runs, 2, n_rules), one FACL per agent."""
 
 
 def make_grid(learner: HallwayLearner) -> FuzzyGrid:

@@ -60,6 +60,7 @@ from training.hierarchical import (
     llp_success,
     load_or_train_llps,
 )
+from training.trained import TrainedBatch
 
 GENES = ("gamma", "w", "sigma")
 NOISE_BLOCK = 256  # control steps of noise drawn per run at a time
@@ -115,17 +116,8 @@ class RoomExperiment:
     test_version: int = setting(ROOM_VERSION, "version of the fixed test set", lo=1)
 
 
-@dataclass
-class TrainedRoom:
-    """The outcome of one batched training: the shared HLP's weights per run, plus curves."""
-
-    actor: np.ndarray  # (runs, n_rules)
-    critic: np.ndarray  # (runs, n_rules)
-    genes: list[dict[str, float]]
-    together: np.ndarray  # (runs, episodes) bool: episode k ended with all five out, no crash
-    episode_steps: np.ndarray  # (runs, episodes) control steps per episode
-    env_steps: int  # physics steps summed over the batch
-    wall_seconds: float
+class TrainedRoom(TrainedBatch):
+    """The room: the shared HLP's actor and critic (runs, n_rules)."""
 
 
 # low-level policies ---------------------------------------------------------------------------
@@ -323,6 +315,7 @@ def train(
         episode_steps=episode_steps,
         env_steps=env_steps,
         wall_seconds=time.perf_counter() - start_time,
+        substeps=env.sim.substeps,
     )
 
 

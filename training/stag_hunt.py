@@ -43,6 +43,7 @@ from training.hierarchical import (
     SlotFACL,
     load_or_train_llps,
 )
+from training.trained import TrainedBatch
 
 GENES = ("gamma_nora", "gamma_jean", "gamma_ivan", "w", "sigma")
 NOISE_BLOCK = 256  # control steps of noise drawn per run at a time
@@ -89,17 +90,8 @@ class StagHuntExperiment:
     test_version: int = setting(STAG_HUNT_VERSION, "version of the fixed test set", lo=1)
 
 
-@dataclass
-class TrainedStagHunt:
-    """The outcome of one batched training: HLP weights per run and agent, plus curves."""
-
-    actor: np.ndarray  # (runs, 3, n_rules)
-    critic: np.ndarray  # (runs, 3, n_rules)
-    genes: list[dict[str, float]]
-    together: np.ndarray  # (runs, episodes) bool: episode k ended two on stag, one on berries
-    episode_steps: np.ndarray  # (runs, episodes) control steps per episode
-    env_steps: int  # physics steps summed over the batch
-    wall_seconds: float
+class TrainedStagHunt(TrainedBatch):
+    """The stag hunt: HLP actor and critic (runs, 3, n_rules)."""
 
 
 # low-level policies ---------------------------------------------------------------------------
@@ -258,6 +250,7 @@ def train(
         episode_steps=episode_steps,
         env_steps=env_steps,
         wall_seconds=time.perf_counter() - start_time,
+        substeps=env.sim.substeps,
     )
 
 
