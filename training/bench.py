@@ -63,29 +63,57 @@ class TrainSample:
 class BenchAdapter:
     """What the bench needs to know about one game.
 
-    ``load(path)`` reads an experiment; ``scene(exp)`` gives ``(model, substeps, randomize)``
-    where ``randomize(qpos (n, nq), ctrl (n, nu), rng)`` writes training-like starts and
-    constant controls in place; ``train(exp, batch, episodes, seed)`` runs the real trainer;
-    ``naive`` names the baseline module in ``benchmarks/`` (``train_naive(exp, seconds, seed)``
-    returning physics_steps and seconds); ``paper_steps(paper_exp, episode_seconds)`` gives the
-    physics steps of the paper-scale GA and the tasks one of its iterations runs in parallel.
+    Loading, the GA batch and the timed training come from the game's registry entry
+    (:mod:`training.games`); a game adds its ``scene``: ``scene(exp)`` gives
+    ``(model, substeps, randomize)`` where ``randomize(qpos (n, nq), ctrl (n, nu), rng)``
+    writes training-like starts and constant controls in place. ``naive`` names the baseline
+    module in ``benchmarks/`` (``train_naive(exp, seconds, seed)`` returning physics_steps and
+    seconds).
     """
 
     name: str
-    load: Callable[[str | Path], Any]
     scene: Callable[[Any], tuple[Any, int, Callable]]
-    train: Callable[[Any, int, int, int], TrainSample]
-    batch: Callable[[Any], int]
     naive: str | None
-    paper_steps: Callable[[Any, float], dict[str, Any]]
+    frozen_llps: bool = False  # hierarchical: the cached LLPs are prepared before timing
+
+    def load(self, path: str | Path) -> Any:
+        """The game's experiment read from ``path`` (the registry knows its class)."""
+        from training.config import load_experiment
+        from training.games import get_game
+
+        return load_experiment(get_game(self.name).experiment, path)
+
+    def batch(self, exp: Any) -> int:
+        """The batch the GA trains in: ``ga.members_per_batch`` runs."""
+        return exp.ga.members_per_batch
+
+    def train(self, exp: Any, batch: int, episodes: int, seed: int) -> TrainSample:
+        """``batch`` runs of the real trainer at the config's genes, one MuJoCo thread."""
+        from importlib import import_module
+
+        from training.games import get_game
+
+        learning = get_game(self.name)
+        exp = replace(exp, train=replace(exp.train, episodes=episodes, threads=1))
+        if self.frozen_llps:  # trained once per layout and cached, as the GA reuses them
+            import_module(f"training.{self.name}").low_level_policies(exp)
+        genes = [{g: float(getattr(exp.hyper, g)) for g in learning.genes}] * batch
+        trained = learning.train(exp, genes, np.random.SeedSequence(seed).spawn(batch))
+        played = int(trained.episode_steps.astype(bool).sum())
+        control_steps = int(trained.episode_steps.sum())
+        return TrainSample(
+            physics_steps=int(trained.env_steps),
+            seconds=float(trained.wall_seconds),
+            episodes=played,
+            episode_seconds=control_steps * exp.game.control_period / max(played, 1),
+        )
+
+    def paper_steps(self, exp: Any, episode_seconds: float) -> dict[str, Any]:
+        """Physics steps of the paper-scale GA and the tasks an iteration runs in parallel."""
+        return _ga_steps(exp, episode_seconds)
 
 
 # hallway --------------------------------------------------------------------------------------
-def _hallway_load(path: str | Path):
-    from training.config import load_experiment
-    from training.hallway import HallwayExperiment
-
-    return load_experiment(HallwayExperiment, path)
 
 
 def _hallway_scene(exp):
@@ -109,28 +137,7 @@ def _hallway_scene(exp):
     return model, exp.game.substeps, randomize
 
 
-def _hallway_train(exp, batch: int, episodes: int, seed: int) -> TrainSample:
-    from training.hallway import GENES, train
-
-    genes = [{g: float(getattr(exp.hyper, g)) for g in GENES}] * batch
-    exp = replace(exp, train=replace(exp.train, episodes=episodes, threads=1))
-    trained = train(exp, genes, np.random.SeedSequence(seed).spawn(batch))
-    played = int(trained.episode_steps.astype(bool).sum())
-    control_steps = int(trained.episode_steps.sum())
-    return TrainSample(
-        physics_steps=int(trained.env_steps),
-        seconds=float(trained.wall_seconds),
-        episodes=played,
-        episode_seconds=control_steps * exp.game.control_period / max(played, 1),
-    )
-
-
 # stag hunt ------------------------------------------------------------------------------------
-def _stag_hunt_load(path: str | Path):
-    from training.config import load_experiment
-    from training.stag_hunt import StagHuntExperiment
-
-    return load_experiment(StagHuntExperiment, path)
 
 
 def _stag_hunt_scene(exp):
@@ -165,28 +172,7 @@ def _stag_hunt_scene(exp):
     return model, exp.game.substeps, randomize
 
 
-def _stag_hunt_train(exp, batch: int, episodes: int, seed: int) -> TrainSample:
-    from training.stag_hunt import GENES, low_level_policies, train
-
-    exp = replace(exp, train=replace(exp.train, episodes=episodes, threads=1))
-    low_level_policies(exp)  # frozen LLPs: trained once per layout and cached, not timed here
-    genes = [{g: float(getattr(exp.hyper, g)) for g in GENES}] * batch
-    trained = train(exp, genes, np.random.SeedSequence(seed).spawn(batch))
-    played = int(trained.episode_steps.astype(bool).sum())
-    return TrainSample(
-        physics_steps=int(trained.env_steps),
-        seconds=float(trained.wall_seconds),
-        episodes=played,
-        episode_seconds=int(trained.episode_steps.sum()) * exp.game.control_period / max(played, 1),
-    )
-
-
 # room -----------------------------------------------------------------------------------------
-def _room_load(path: str | Path):
-    from training.config import load_experiment
-    from training.room import RoomExperiment
-
-    return load_experiment(RoomExperiment, path)
 
 
 def _room_scene(exp):
@@ -232,22 +218,6 @@ def _room_scene(exp):
     return model, exp.game.substeps, randomize
 
 
-def _room_train(exp, batch: int, episodes: int, seed: int) -> TrainSample:
-    from training.room import GENES, low_level_policies, train
-
-    exp = replace(exp, train=replace(exp.train, episodes=episodes, threads=1))
-    low_level_policies(exp)  # the frozen "go" LLP: trained once per physics and cached, not timed
-    genes = [{g: float(getattr(exp.hyper, g)) for g in GENES}] * batch
-    trained = train(exp, genes, np.random.SeedSequence(seed).spawn(batch))
-    played = int(trained.episode_steps.astype(bool).sum())
-    return TrainSample(
-        physics_steps=int(trained.env_steps),
-        seconds=float(trained.wall_seconds),
-        episodes=played,
-        episode_seconds=int(trained.episode_steps.sum()) * exp.game.control_period / max(played, 1),
-    )
-
-
 def _ga_steps(exp, episode_seconds: float) -> dict[str, Any]:
     """Physics steps of a game's paper-scale GA: population x iterations trainings of E
     episodes of ``episode_seconds`` each (the GA's test games and one-off LLP training are
@@ -272,33 +242,9 @@ def _ga_steps(exp, episode_seconds: float) -> dict[str, Any]:
 
 
 ADAPTERS: dict[str, BenchAdapter] = {
-    "hallway": BenchAdapter(
-        name="hallway",
-        load=_hallway_load,
-        scene=_hallway_scene,
-        train=_hallway_train,
-        batch=lambda exp: exp.ga.members_per_batch,
-        naive="naive_hallway.py",
-        paper_steps=_ga_steps,
-    ),
-    "stag_hunt": BenchAdapter(
-        name="stag_hunt",
-        load=_stag_hunt_load,
-        scene=_stag_hunt_scene,
-        train=_stag_hunt_train,
-        batch=lambda exp: exp.ga.members_per_batch,
-        naive="naive_stag_hunt.py",
-        paper_steps=_ga_steps,
-    ),
-    "room": BenchAdapter(
-        name="room",
-        load=_room_load,
-        scene=_room_scene,
-        train=_room_train,
-        batch=lambda exp: exp.ga.members_per_batch,
-        naive="naive_room.py",
-        paper_steps=_ga_steps,
-    ),
+    "hallway": BenchAdapter("hallway", _hallway_scene, "naive_hallway.py"),
+    "stag_hunt": BenchAdapter("stag_hunt", _stag_hunt_scene, "naive_stag_hunt.py", True),
+    "room": BenchAdapter("room", _room_scene, "naive_room.py", True),
 }
 
 
