@@ -320,10 +320,10 @@ def register_planar_robot(interface: RobotInterface, driver: type) -> None:
 
     Files that offer ``interface`` are then driven by ``driver(sim, agents, interface)``, which
     must offer :class:`PlanarDriver`'s accessors (``xy``, ``yaw``, ``velocity``, ``point``,
-    ``apply``, ``set_pose``, ``move_to``, ``stop``, ``halt``, ``write_pose``) and the class
-    attributes ``max_timestep`` and ``upright``. Registered kinds are tried before the built-in
-    ones. A package can also declare an entry point in the group ``altruism_mj.robots`` whose
-    object, called without arguments, calls this function.
+    ``apply``, ``place``, ``set_pose``, ``move_to``, ``stop``, ``halt``, ``write_pose``) and
+    the class attributes ``max_timestep`` and ``upright``. Registered kinds are tried before
+    the built-in ones. A package can also declare an entry point in the group
+    ``altruism_mj.robots`` whose object, called without arguments, calls this function.
     """
     missing = [name for name in _DRIVER_API if not hasattr(driver, name)]
     if missing:
@@ -332,7 +332,7 @@ def register_planar_robot(interface: RobotInterface, driver: type) -> None:
 
 
 _DRIVER_API = (
-    "xy", "yaw", "velocity", "point", "apply", "set_pose", "move_to", "stop", "halt",
+    "xy", "yaw", "velocity", "point", "apply", "place", "set_pose", "move_to", "stop", "halt",
     "write_pose", "max_timestep", "upright",
 )  # fmt: skip
 
