@@ -24,16 +24,17 @@ SMALL = ["--set", "train.episodes=200", "--executor", "serial"]
 TUNE = [*SMALL, "--set", "ga.population=4", "--set", "ga.iterations=3"]
 TUNE += ["--set", "ga.members_per_batch=2", "--set", "ga.mutation_rate=0.5", "--no-video"]
 REPEAT = [*SMALL, "--params", "gamma_sharon=0.995,gamma_diana=0.995,w=0.5,sigma=0.5"]
-REPEAT += ["--runs", "6", "--set", "repeat.runs_per_batch=2"]
+REPEAT += ["--runs", "12", "--set", "repeat.runs_per_batch=2"]
 TIMING = {"wall_seconds", "elapsed_seconds", "batch_seconds"}
+FINAL_PLOT = {"tune": "fitness.png", "repeat": "histogram.png"}
 
 
-def _start(args: list[str]) -> subprocess.Popen:
+def _start(args: list[str], log: Path) -> subprocess.Popen:
+    """Start the CLI with stderr to ``log``, a file: progress bars never fill an unread pipe."""
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
     cmd = [sys.executable, "-m", "training.cli", *args]
-    return subprocess.Popen(
-        cmd, env=env, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE
-    )
+    with log.open("wb") as stderr:  # the child keeps its own descriptor
+        return subprocess.Popen(cmd, env=env, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=stderr)
 
 
 def _records(path: Path) -> list[dict]:
@@ -45,10 +46,12 @@ def _records(path: Path) -> list[dict]:
 def _killed_run(command: str, args: list[str], out: Path, seed: int) -> int:
     """Run, SIGKILL at random moments up to 5 times, resume until finished; return kills."""
     rng = np.random.default_rng(seed)
-    proc = _start([command, "hallway", "--config", QUICK, *args, "--out", str(out)])
+    log = out.parent / f"{out.name}.stderr"  # the latest process's stderr
+    resume = [command, "hallway", "--resume", str(out), "--executor", "serial"]
+    proc = _start([command, "hallway", "--config", QUICK, *args, "--out", str(out)], log)
     kills = 0
     while True:
-        delay = rng.uniform(0.5, 5.0)
+        delay = rng.uniform(0.5, 2.5)  # 5 kills stay well inside the ~12-18 s of work
         try:
             proc.wait(timeout=delay)
         except subprocess.TimeoutExpired:
@@ -59,16 +62,20 @@ def _killed_run(command: str, args: list[str], out: Path, seed: int) -> int:
             else:
                 proc.wait(timeout=300)
         if (out / "summary.json").exists():
-            assert proc.returncode == 0, proc.stderr.read().decode()
+            if proc.returncode == -signal.SIGKILL:  # killed after the marker, while exiting
+                proc = _start(resume, log)
+                proc.wait(timeout=300)
+            assert proc.returncode == 0, log.read_text()
+            assert (out / FINAL_PLOT[command]).is_file()  # written before the summary marker
             return kills
         if proc.returncode not in (0, -signal.SIGKILL):
-            raise AssertionError(proc.stderr.read().decode())
+            raise AssertionError(log.read_text())
         if not (out / "config.json").exists():  # killed before the folder existed: start again
             for child in out.glob("*"):
                 child.unlink()
-            proc = _start([command, "hallway", "--config", QUICK, *args, "--out", str(out)])
+            proc = _start([command, "hallway", "--config", QUICK, *args, "--out", str(out)], log)
         else:
-            proc = _start([command, "hallway", "--resume", str(out), "--executor", "serial"])
+            proc = _start(resume, log)
         time.sleep(0.01)
 
 
@@ -105,7 +112,7 @@ def test_random_kills_resume_to_an_identical_run(command, args, log, tmp_path):
         fitness = {m["fitness"] for r in _records(reference / log) for m in r["members"]}
         assert len(fitness) > 1  # members really differ, so selection was exercised
     else:
-        for run in range(6):
+        for run in range(12):
             a = np.load(reference / "weights" / f"run_{run:04d}.npz")["actor"]
             b = np.load(killed / "weights" / f"run_{run:04d}.npz")["actor"]
             np.testing.assert_array_equal(a, b)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -163,10 +164,29 @@ def test_resume_after_checkpoint_and_torn_line(
 
 def test_resuming_a_finished_run_does_nothing(serial_run: Path, tmp_path: Path) -> None:
     before = {p.name: p.read_bytes() for p in serial_run.iterdir()}
-    done = _cli("--resume", str(serial_run), "--executor", "serial", cwd=tmp_path)
+    done = _cli("--resume", str(serial_run), "--executor", "serial", "--no-video", cwd=tmp_path)
     assert done.returncode == 0, done.stderr
-    assert "finished" in done.stdout
+    assert "nothing to do" in done.stdout
     assert {p.name: p.read_bytes() for p in serial_run.iterdir()} == before
+
+
+def test_resume_redoes_a_best_stage_that_a_kill_cut_short(serial_run: Path, tmp_path: Path) -> None:
+    """The GA finished (summary.json) but the retrain-and-render stage did not (no done.json)."""
+    run_dir = tmp_path / "run"
+    shutil.copytree(serial_run, run_dir)
+    (run_dir / "best").mkdir()
+    (run_dir / "best" / "weights.npz").write_bytes(b"torn")  # what a kill mid-stage leaves
+    history = (run_dir / "history.jsonl").read_bytes()
+    done = _cli("--resume", str(run_dir), "--executor", "serial", cwd=tmp_path)
+    assert done.returncode == 0, done.stderr
+    assert "redoing it" in done.stdout
+    listed = json.loads((run_dir / "best" / "done.json").read_text())["files"]
+    videos = [name for name in listed if name.endswith(".mp4")]
+    assert len(videos) == 1 and (run_dir / "best" / videos[0]).stat().st_size > 10_000
+    assert all((run_dir / "best" / name).is_file() for name in listed)
+    assert (run_dir / "history.jsonl").read_bytes() == history
+    again = _cli("--resume", str(run_dir), "--executor", "serial", cwd=tmp_path)
+    assert again.returncode == 0 and "nothing to do" in again.stdout
 
 
 def test_mismatched_config_is_refused(

@@ -261,4 +261,13 @@ def finish_tune(
         for file in [*written, str(run_dir / "fitness.png")]:
             if Path(file).exists():
                 shutil.copy2(file, target / Path(file).name)
+    write_json(best_dir / BEST_DONE, {"files": [Path(f).name for f in written]})
     return written
+
+
+BEST_DONE = "done.json"
+
+
+def finished_best(run_dir: Path) -> bool:
+    """True when ``finish_tune`` ran to its end: it writes ``best/done.json`` last."""
+    return (Path(run_dir) / "best" / BEST_DONE).is_file()

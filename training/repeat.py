@@ -153,12 +153,12 @@ def run_repeat(
         "expected_minutes": cfg.expected_minutes,
         "results": "results.jsonl",
     }
-    write_json(run_dir / "summary.json", summary)
     from training.repeat_report import plot_histogram
 
     plot_histogram(
         scores, n_tests, run_dir / "histogram.png", title=f"{game.name}: {len(scores)} runs"
     )
+    write_json(run_dir / "summary.json", summary)  # last: its presence means the run is complete
     return summary
 
 

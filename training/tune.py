@@ -12,7 +12,9 @@ The run folder:
 - ``history.jsonl``: one line per iteration (every member's genes, this iteration's score, its
   fitness estimate and evaluation count; mean and max fitness; the best so far; wall seconds);
 - ``checkpoint.json``: after every iteration, the GA state to continue from;
-- ``summary.json`` and ``fitness.png`` at the end.
+- ``summary.json`` and ``fitness.png`` at the end (``summary.json`` last: it marks the GA done);
+- ``best/``: the best genes retrained, with plots and a test video; ``best/done.json`` is written
+  last, so ``--resume`` on a finished run redoes this stage if a kill cut it short.
 
 The history line of an iteration is appended before its checkpoint is written. A run killed at
 any moment therefore has a checkpoint at iteration n and n or n + 1 history lines (the last maybe
@@ -67,7 +69,15 @@ def tune_command(args: argparse.Namespace) -> int:
         run_dir = require_run_dir(args.resume)
         exp, seed = _resumed_config(run_dir, game.name, game.experiment, args)
         if (run_dir / "summary.json").is_file():
-            print(f"tune run already finished: {run_dir} (nothing to do)")
+            from training.commands import finished_best
+
+            if args.no_video or finished_best(run_dir):
+                print(f"tune run already finished: {run_dir} (nothing to do)")
+                return 0
+            print(f"tune run finished but its best/ stage did not: {run_dir} (redoing it)")
+            summary = read_json(run_dir / "summary.json")
+            files = _finish(run_dir, game.name, exp, summary, seed, args)
+            print(format_summary(summary, run_dir, files))
             return 0
     else:
         exp = load_experiment(game.experiment, args.config, args.overrides)
@@ -82,14 +92,19 @@ def tune_command(args: argparse.Namespace) -> int:
             summary = run_tune(
                 game.name, exp, seed, run_dir, executor, progress=True, resume=bool(args.resume)
             )
-    files: list[str] = []
-    if not args.no_video:
-        from training.commands import finish_tune
-
-        media = Path(args.media) if getattr(args, "media", None) else None
-        files = [str(f) for f in finish_tune(run_dir, game.name, exp, summary["best"], seed, media)]
+    files = [] if args.no_video else _finish(run_dir, game.name, exp, summary, seed, args)
     print(format_summary(summary, run_dir, files))
     return 0
+
+
+def _finish(
+    run_dir: Path, game_name: str, exp: Any, summary: dict, seed: int, args: argparse.Namespace
+) -> list[str]:
+    """The post-GA stage: retrain the best genes, plot and render them into ``run_dir/best``."""
+    from training.commands import finish_tune
+
+    media = Path(args.media) if getattr(args, "media", None) else None
+    return [str(f) for f in finish_tune(run_dir, game_name, exp, summary["best"], seed, media)]
 
 
 def run_tune(
