@@ -16,6 +16,7 @@ import numpy as np
 
 from altruism_mj.errors import ConfigError, ModelError
 from altruism_mj.models import model_path
+from altruism_mj.plugins import load_entry_points
 
 
 @dataclass(frozen=True)
@@ -312,7 +313,6 @@ PLANAR_ROBOTS: list[tuple[RobotInterface, type]] = [
     (PLANAR_INTERFACE, PlanarDriver),
     (DIFF_DRIVE_INTERFACE, DiffDriveDriver),
 ]
-_LOADED_ENTRY_POINTS = False
 
 
 def register_planar_robot(interface: RobotInterface, driver: type) -> None:
@@ -337,17 +337,6 @@ _DRIVER_API = (
 )  # fmt: skip
 
 
-def _load_entry_points() -> None:
-    global _LOADED_ENTRY_POINTS
-    if _LOADED_ENTRY_POINTS:
-        return
-    _LOADED_ENTRY_POINTS = True
-    from importlib.metadata import entry_points
-
-    for entry in entry_points(group="altruism_mj.robots"):
-        entry.load()()
-
-
 def planar_robot(robot: str | Path, timestep: float | None = None) -> tuple[RobotInterface, type]:
     """The interface and driver class of a planar mobile robot file (point mass, diff drive or
     a registered kind).
@@ -366,7 +355,7 @@ def planar_robot(robot: str | Path, timestep: float | None = None) -> tuple[Robo
 
 
 def _recognise(robot: str | Path) -> tuple[RobotInterface, type]:
-    _load_entry_points()
+    load_entry_points("altruism_mj.robots")
     errors = {}
     for interface, driver in PLANAR_ROBOTS:
         try:

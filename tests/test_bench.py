@@ -3,13 +3,13 @@ baseline checked against the package: same rules, same learning maths, dense ins
 
 from __future__ import annotations
 
-import importlib.util
 import json
 
 import numpy as np
 import pytest
 
 from tests.conftest import ROOT, run_cli
+from training.bench import naive_module
 
 FIELDS = (
     "limit_steps_per_s",
@@ -66,11 +66,7 @@ def test_bench_refuses_bad_arguments():
 # the naive baseline is honest: the same game and learning, only dense and one env at a time ---
 @pytest.fixture(scope="module")
 def naive():
-    path = ROOT / "benchmarks" / "naive_hallway.py"
-    spec = importlib.util.spec_from_file_location("naive_hallway", path)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return naive_module("naive_hallway.py")
 
 
 @pytest.fixture(scope="module")
@@ -146,10 +142,7 @@ def test_naive_learning_step_matches_the_sparse_facl(naive, quick):
 def test_naive_stag_hunt_game_matches_the_batched_game():
     from altruism_mj.games.stag_hunt import StagHuntBatch, StagHuntConfig
 
-    path = ROOT / "benchmarks" / "naive_stag_hunt.py"
-    spec = importlib.util.spec_from_file_location("naive_stag_hunt", path)
-    naive = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(naive)
+    naive = naive_module("naive_stag_hunt.py")
     config = StagHuntConfig()
     starts = np.array([[[40.0, 12.0], [44.0, 8.0], [25.0, 40.0]]])
     goals = config.goals()
@@ -175,11 +168,7 @@ def test_naive_stag_hunt_game_matches_the_batched_game():
 # the room's naive baseline: the same game, and the same shared-HLP learning ------------------
 @pytest.fixture(scope="module")
 def naive_room():
-    path = ROOT / "benchmarks" / "naive_room.py"
-    spec = importlib.util.spec_from_file_location("naive_room", path)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return naive_module("naive_room.py")
 
 
 def _to_door(xy):

@@ -17,6 +17,11 @@ from tests.conftest import ROOT
 EXAMPLE = ROOT / "examples" / "pettingzoo_learner"
 
 
+# two iterations of two directions, on 10-second episodes: enough to run every code path
+TINY_RUN = ["--iterations", "2", "--directions", "2", "--top", "1"]
+TINY_RUN += ["--set", "max_episode_seconds=10"]
+
+
 def _run_python(*args: str, timeout: float = 120) -> subprocess.CompletedProcess[str]:
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
     return subprocess.run(
@@ -83,14 +88,7 @@ def test_the_cli_trains_without_ever_importing_training(tmp_path):
     argv = [
         "--env",
         "hallway",
-        "--iterations",
-        "2",
-        "--directions",
-        "2",
-        "--top",
-        "1",
-        "--set",
-        "max_episode_seconds=10",
+        *TINY_RUN,
         "--eval",
         "2",
         "--out",
@@ -120,14 +118,7 @@ def test_python_dash_m_writes_a_csv_history(tmp_path):
         "examples.pettingzoo_learner",
         "--env",
         "stag_hunt-v0",
-        "--iterations",
-        "2",
-        "--directions",
-        "2",
-        "--top",
-        "1",
-        "--set",
-        "max_episode_seconds=10",
+        *TINY_RUN,
         "--eval",
         "0",
         "--out",

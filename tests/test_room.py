@@ -93,6 +93,23 @@ def test_reward_terms_sum_exactly_and_decisions_are_charged():
     assert ended.all() and (charged <= -0.1 + 1e-12).all()
 
 
+def _check_crash_of_r0_and_r1(config, starts, heading, go, steps):
+    """r0 and r1 crash: the game reports it, for both, in the physics step where MuJoCo's
+    contact begins (found by :func:`_contact_step_by_step` within ``steps``); returns the game."""
+    first, agree = _contact_step_by_step(config, starts, heading, go, steps)
+    assert first > 0 and agree
+    env = R.RoomBatch(1, config)
+    env.reset(np.array([0]), starts)
+    for _ in range(40):
+        step = env.step(heading, go)
+        if step.crashed.any():
+            break
+    assert step.crashed[0].tolist() == [True, True, False, False, False]
+    assert env.crash_step[0, :2].tolist() == [first, first]
+    assert env.late_crashes == 0 and env.near_steps > 0
+    return env
+
+
 def _contact_step_by_step(config, starts, heading, go, steps):
     """Single-MjData reference: the first physics step after which two robots touch, and the
     per-step agreement of MuJoCo's contact list with the centre-distance rule."""
@@ -127,17 +144,7 @@ def test_crash_is_reported_in_the_physics_step_contact_begins(speed):
     starts = _starts((3.0, 3.0), (4.0, 3.0))
     heading = np.array([[0.0, np.pi, 0.0, 0.0, 0.0]])
     go = np.array([[True, True, False, False, False]])
-    first, agree = _contact_step_by_step(config, starts, heading, go, 400)
-    assert first > 0 and agree
-    env = R.RoomBatch(1, config)
-    env.reset(np.array([0]), starts)
-    for _ in range(40):
-        step = env.step(heading, go)
-        if step.crashed.any():
-            break
-    assert step.crashed[0].tolist() == [True, True, False, False, False]
-    assert env.crash_step[0, :2].tolist() == [first, first]
-    assert env.late_crashes == 0 and env.near_steps > 0
+    env = _check_crash_of_r0_and_r1(config, starts, heading, go, 400)
     assert not env.in_room[0, :2].any()  # they left the game
 
 

@@ -9,7 +9,7 @@ import pytest
 from altruism_mj.errors import ConfigError
 from altruism_mj.games import room as R
 from altruism_mj.testsets import room_tests
-from tests.test_room import _contact_step_by_step, _starts
+from tests.test_room import _check_crash_of_r0_and_r1, _starts
 
 WHEELED = R.RoomConfig(robot="diff_drive", timestep=0.002)
 
@@ -52,17 +52,7 @@ def test_wheeled_crash_is_reported_in_the_physics_step_contact_begins():
     starts = _starts((3.0, 3.0), (3.0, 4.0))
     heading = np.full((1, R.N_ROBOTS), np.pi / 2)
     go = np.array([[True, False, False, False, False]])
-    first, agree = _contact_step_by_step(WHEELED, starts, heading, go, 2000)
-    assert first > 0 and agree
-    env = R.RoomBatch(1, WHEELED)
-    env.reset(np.array([0]), starts)
-    for _ in range(40):
-        step = env.step(heading, go)
-        if step.crashed.any():
-            break
-    assert step.crashed[0].tolist() == [True, True, False, False, False]
-    assert env.crash_step[0, :2].tolist() == [first, first]
-    assert env.late_crashes == 0 and env.near_steps > 0
+    _check_crash_of_r0_and_r1(WHEELED, starts, heading, go, 2000)
 
 
 def test_a_wheeled_robot_driven_into_a_wall_does_not_pass_through():

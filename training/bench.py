@@ -137,42 +137,64 @@ def _hallway_scene(exp):
     return model, exp.game.substeps, randomize
 
 
-# stag hunt ------------------------------------------------------------------------------------
+# the planar games ------------------------------------------------------------------------------
 
 
-def _stag_hunt_scene(exp):
-    import mujoco
+@dataclass(frozen=True)
+class _PlanarDrive:
+    """Joints and actuators of planar slide robots, to place them and drive them."""
 
-    from altruism_mj.games.stag_hunt import AGENTS, build_model
+    joints: np.ndarray  # (3, agents) joint ids: slide_x, slide_y, yaw
+    x: np.ndarray  # qpos addresses
+    y: np.ndarray
+    yaw: np.ndarray
+    motors: np.ndarray  # (3, agents) actuator ids: vel_x, vel_y, turn
 
-    model = build_model(exp.game)
+    @classmethod
+    def of(cls, model: Any, agents: Any, game: str, robot: str) -> _PlanarDrive:
+        import mujoco
 
-    def ids(kind, name):
-        return [mujoco.mj_name2id(model, kind, f"{a}/{name}") for a in AGENTS]
+        def ids(kind, names):
+            return np.array(
+                [[mujoco.mj_name2id(model, kind, f"{a}/{n}") for a in agents] for n in names]
+            )
 
-    joint, actuator = mujoco.mjtObj.mjOBJ_JOINT, mujoco.mjtObj.mjOBJ_ACTUATOR
-    x_joints, y_joints = ids(joint, "slide_x"), ids(joint, "slide_y")
-    x, y = model.jnt_qposadr[x_joints], model.jnt_qposadr[y_joints]
-    yaw = model.jnt_qposadr[ids(joint, "yaw")]
-    vx, vy, turn = ids(actuator, "vel_x"), ids(actuator, "vel_y"), ids(actuator, "turn")
-    (lo_x, hi_x), (lo_y, hi_y) = model.jnt_range[x_joints].T, model.jnt_range[y_joints].T
-    speed = exp.game.speed
+        joints = ids(mujoco.mjtObj.mjOBJ_JOINT, ("slide_x", "slide_y", "yaw"))
+        motors = ids(mujoco.mjtObj.mjOBJ_ACTUATOR, ("vel_x", "vel_y", "turn"))
+        if min(joints.min(), motors.min()) < 0:
+            raise ConfigError(
+                f"bench {game}: the physics limit needs a planar slide robot (slide_x, slide_y, "
+                f"yaw; vel_x, vel_y, turn), not '{robot}'"
+            )
+        return cls(joints, *model.jnt_qposadr[joints], motors)
 
-    def randomize(qpos: np.ndarray, ctrl: np.ndarray, rng: np.random.Generator) -> None:
-        """Anywhere on the field (inside the fence), each agent driving along a fixed heading."""
-        n = len(qpos)
-        qpos[:, x] = rng.uniform(lo_x, hi_x, size=(n, 3))
-        qpos[:, y] = rng.uniform(lo_y, hi_y, size=(n, 3))
-        heading = rng.uniform(-np.pi, np.pi, size=(n, 3))
-        qpos[:, yaw] = heading
+    def drive(self, qpos: np.ndarray, ctrl: np.ndarray, heading: np.ndarray, speed: float) -> None:
+        """Face each robot along ``heading`` (n, agents) and drive it that way at ``speed``."""
+        vx, vy, turn = self.motors
+        qpos[:, self.yaw] = heading
         ctrl[:, vx] = speed * np.cos(heading)
         ctrl[:, vy] = speed * np.sin(heading)
         ctrl[:, turn] = heading
 
+
+def _stag_hunt_scene(exp):
+    from altruism_mj.games.stag_hunt import AGENTS, build_model
+
+    model = build_model(exp.game)
+    drive = _PlanarDrive.of(model, AGENTS, "stag_hunt", exp.game.robot)
+    (lo_x, hi_x), (lo_y, hi_y) = (
+        model.jnt_range[drive.joints[0]].T,
+        model.jnt_range[drive.joints[1]].T,
+    )
+
+    def randomize(qpos: np.ndarray, ctrl: np.ndarray, rng: np.random.Generator) -> None:
+        """Anywhere on the field (inside the fence), each agent driving along a fixed heading."""
+        n = len(qpos)
+        qpos[:, drive.x] = rng.uniform(lo_x, hi_x, size=(n, len(AGENTS)))
+        qpos[:, drive.y] = rng.uniform(lo_y, hi_y, size=(n, len(AGENTS)))
+        drive.drive(qpos, ctrl, rng.uniform(-np.pi, np.pi, size=(n, len(AGENTS))), exp.game.speed)
+
     return model, exp.game.substeps, randomize
-
-
-# room -----------------------------------------------------------------------------------------
 
 
 def _room_scene(exp):
@@ -181,39 +203,21 @@ def _room_scene(exp):
     from altruism_mj.games.room import AGENTS, RoomBatch, build_model
 
     model = build_model(exp.game)
-
-    def ids(kind, name):
-        return [mujoco.mj_name2id(model, kind, f"{a}/{name}") for a in AGENTS]
-
-    joint, actuator = mujoco.mjtObj.mjOBJ_JOINT, mujoco.mjtObj.mjOBJ_ACTUATOR
-    x_joints, y_joints, yaw_joints = ids(joint, "slide_x"), ids(joint, "slide_y"), ids(joint, "yaw")
-    vx, vy, turn = ids(actuator, "vel_x"), ids(actuator, "vel_y"), ids(actuator, "turn")
-    if min(x_joints + y_joints + yaw_joints + vx + vy + turn) < 0:
-        raise ConfigError(
-            f"bench room: the physics limit needs a planar slide robot (slide_x, slide_y, yaw; "
-            f"vel_x, vel_y, turn), not '{exp.game.robot}'"
-        )
-    x, y = model.jnt_qposadr[x_joints], model.jnt_qposadr[y_joints]
-    yaw = model.jnt_qposadr[yaw_joints]
+    drive = _PlanarDrive.of(model, AGENTS, "room", exp.game.robot)
     data = mujoco.MjData(model)  # where qpos = 0 puts each robot
     mujoco.mj_kinematics(model, data)
     bases = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, f"{a}/base") for a in AGENTS]
     origin = data.xpos[bases, :2].copy()
     sampler = RoomBatch(1, exp.game)
-    speed = exp.game.speed
 
     def randomize(qpos: np.ndarray, ctrl: np.ndarray, rng: np.random.Generator) -> None:
         """Training starts (all five in the room), each robot driving along a fixed heading,
         into walls and each other: contacts as in the game."""
         n = len(qpos)
         starts = sampler.sample_starts(rng, n)  # (n, 5, 2)
-        qpos[:, x] = starts[..., 0] - origin[:, 0]
-        qpos[:, y] = starts[..., 1] - origin[:, 1]
-        heading = rng.uniform(-np.pi, np.pi, size=(n, len(AGENTS)))
-        qpos[:, yaw] = heading
-        ctrl[:, vx] = speed * np.cos(heading)
-        ctrl[:, vy] = speed * np.sin(heading)
-        ctrl[:, turn] = heading
+        qpos[:, drive.x] = starts[..., 0] - origin[:, 0]
+        qpos[:, drive.y] = starts[..., 1] - origin[:, 1]
+        drive.drive(qpos, ctrl, rng.uniform(-np.pi, np.pi, size=(n, len(AGENTS))), exp.game.speed)
 
     return model, exp.game.substeps, randomize
 
@@ -314,7 +318,8 @@ def physics_limit(
 
 
 # workers --------------------------------------------------------------------------------------
-def _naive_module(file: str):
+def naive_module(file: str):
+    """Load ``benchmarks/<file>`` by path (the naive trainers are scripts, not a package)."""
     root = Path(__file__).resolve().parents[1] / "benchmarks"
     path = root / file
     if not path.is_file():
@@ -331,7 +336,7 @@ def _worker(job: dict[str, Any], barrier, results) -> None:
         adapter = ADAPTERS[job["game"]]
         exp = job["exp"]
         if job["kind"] == "naive":
-            module = _naive_module(adapter.naive)
+            module = naive_module(adapter.naive)
             barrier.wait()
             out = module.train_naive(exp, job["seconds"], job["seed"])
             results.put({"physics_steps": out["physics_steps"], "seconds": out["seconds"]})
@@ -404,7 +409,7 @@ def training_throughput(
 
 
 def naive_throughput(adapter: BenchAdapter, exp, seconds: float, workers: int) -> dict | None:
-    if adapter.naive is None or _naive_module(adapter.naive) is None:
+    if adapter.naive is None or naive_module(adapter.naive) is None:
         return None
     jobs = [
         {"kind": "naive", "game": adapter.name, "exp": exp, "seconds": seconds, "seed": w}

@@ -23,6 +23,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from altruism_mj.errors import ConfigError
+from altruism_mj.plugins import load_entry_points
 
 
 @dataclass(frozen=True)
@@ -38,7 +39,6 @@ class EnvSpec:
 
 
 _REGISTRY: dict[str, dict[int, EnvSpec]] = {}
-_LOADED_ENTRY_POINTS = False
 
 
 def register(
@@ -52,17 +52,6 @@ def register(
     return spec
 
 
-def _load_entry_points() -> None:
-    global _LOADED_ENTRY_POINTS
-    if _LOADED_ENTRY_POINTS:
-        return
-    _LOADED_ENTRY_POINTS = True
-    from importlib.metadata import entry_points
-
-    for entry in entry_points(group="altruism_mj.envs"):
-        entry.load()()
-
-
 def _split(name: str) -> tuple[str, int | None]:
     base, sep, version = name.rpartition("-v")
     if sep and version.isdigit():
@@ -72,7 +61,7 @@ def _split(name: str) -> tuple[str, int | None]:
 
 def spec(name: str) -> EnvSpec:
     _ensure_builtin()
-    _load_entry_points()
+    load_entry_points("altruism_mj.envs")
     base, version = _split(name)
     versions = _REGISTRY.get(base)
     if not versions:
@@ -91,7 +80,7 @@ def make(name: str, **kwargs: Any) -> Any:
 
 def registered() -> list[str]:
     _ensure_builtin()
-    _load_entry_points()
+    load_entry_points("altruism_mj.envs")
     return sorted(s.id for versions in _REGISTRY.values() for s in versions.values())
 
 

@@ -12,7 +12,7 @@ Call :func:`register` once (an entry point in the group ``altruism_mj.envs`` can
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 from altruism_mj import envs
@@ -38,7 +38,7 @@ def register() -> None:
     envs.register(NAME, make_env, version=0, description="hallway with a 2 kg robot")
 
     from training.config import TrainConfig
-    from training.games import GameLearning, get_game
+    from training.games import get_game
     from training.games import register as register_learning
     from training.hallway import HallwayExperiment
 
@@ -49,17 +49,9 @@ def register() -> None:
         game: HallwayConfig = field(default_factory=heavy_config)
         train: TrainConfig = field(default_factory=lambda: TrainConfig(episodes=3000))
 
+    # the hallway's learning side (trainer, evaluator, report, replay) with this game's
+    # name, experiment defaults and scene
     hallway = get_game("hallway")
     register_learning(
-        GameLearning(
-            name=NAME,
-            experiment=HeavyHallwayExperiment,
-            agents=hallway.agents,
-            genes=hallway.genes,
-            train=hallway.train,
-            evaluate=hallway.evaluate,
-            report=hallway.report,
-            replay=hallway.replay,
-            build_model=build_model,
-        )
+        replace(hallway, name=NAME, experiment=HeavyHallwayExperiment, build_model=build_model)
     )
