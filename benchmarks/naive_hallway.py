@@ -30,7 +30,7 @@ import numpy as np
 
 from altruism_mj.games.hallway import build_model
 from training.config import load_experiment
-from training.hallway import HallwayExperiment
+from training.games.hallway.learning import HallwayExperiment
 
 
 class DenseFuzzy:

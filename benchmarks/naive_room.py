@@ -43,7 +43,7 @@ import numpy as np
 
 from altruism_mj.games.room import AGENTS, CRASH_PARK, DOOR, EXIT_PARK, EXIT_Y, build_model
 from training.config import load_experiment
-from training.room import RoomExperiment, low_level_policies
+from training.games.room.learning import RoomExperiment, low_level_policies
 
 
 class DenseFuzzy:

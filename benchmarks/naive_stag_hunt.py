@@ -31,7 +31,7 @@ import numpy as np
 
 from altruism_mj.games.stag_hunt import AGENTS, build_model
 from training.config import load_experiment
-from training.stag_hunt import StagHuntExperiment, low_level_policies
+from training.games.stag_hunt.learning import StagHuntExperiment, low_level_policies
 
 NONE, STAG, BERRIES = 0, 1, 2
 

@@ -4,8 +4,8 @@ test game 1 with the waiting script (docs/room.md, "With wheeled robots")."""
 import numpy as np
 
 from altruism_mj.games import room as R
+from altruism_mj.games.room.testset import room_tests
 from altruism_mj.render import render_frames, resample, write_mp4
-from altruism_mj.testsets import room_tests
 
 config = R.RoomConfig(robot="diff_drive", timestep=0.002)
 test = 1

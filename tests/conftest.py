@@ -19,7 +19,7 @@ import altruism_mj  # noqa: E402,F401  (chooses the offscreen GL backend before 
 @pytest.fixture
 def tiny_hallway():
     from training.config import load_experiment
-    from training.hallway import HallwayExperiment
+    from training.games.hallway.learning import HallwayExperiment
 
     return load_experiment(HallwayExperiment, None, ["train.episodes=20"])
 

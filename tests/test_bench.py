@@ -72,14 +72,14 @@ def naive():
 @pytest.fixture(scope="module")
 def quick():
     from training.config import load_experiment
-    from training.hallway import HallwayExperiment
+    from training.games.hallway.learning import HallwayExperiment
 
     return load_experiment(HallwayExperiment, ROOT / "configs" / "hallway" / "quick.toml")
 
 
 def test_naive_firing_is_the_dense_spec_formula(naive, quick):
-    from training.fuzzy import dense_firing
-    from training.hallway import make_grid
+    from training.games.hallway.learning import make_grid
+    from training.learners.fuzzy import dense_firing
 
     grid = make_grid(quick.learner)
     fuzzy = naive.DenseFuzzy(quick.learner.ranges(), quick.learner.mfs)
@@ -111,8 +111,8 @@ def test_naive_game_matches_the_batched_game(naive, quick):
 
 
 def test_naive_learning_step_matches_the_sparse_facl(naive, quick):
-    from training.facl import FACL
-    from training.hallway import make_grid
+    from training.games.hallway.learning import make_grid
+    from training.learners.facl import FACL
 
     grid, lrn = make_grid(quick.learner), quick.learner
     sparse = FACL(grid, 1, gamma=0.9, sigma=0.5, alpha=lrn.alpha, beta=lrn.beta,
@@ -180,7 +180,7 @@ def _to_door(xy):
 @pytest.mark.parametrize("rule", ["all_go", "polite"])
 def test_naive_room_game_matches_the_batched_game(naive_room, rule):
     from altruism_mj.games.room import RoomBatch, RoomConfig
-    from altruism_mj.testsets import room_tests
+    from altruism_mj.games.room.testset import room_tests
 
     config = RoomConfig()
     starts = room_tests()[:1]
@@ -223,8 +223,8 @@ def test_naive_room_game_matches_the_batched_game(naive_room, rule):
 def test_naive_room_hlp_update_matches_the_slot_facl(naive_room):
     """Three robots closing decisions at one instant into the shared HLP: the dense updates,
     all computed from the same weights, equal SlotFACL's summed sparse ones."""
-    from training.hierarchical import SlotFACL
-    from training.room import RoomExperiment, make_grid
+    from training.games.room.learning import RoomExperiment, make_grid
+    from training.learners.hierarchical import SlotFACL
 
     exp = RoomExperiment()
     grid, lrn = make_grid(exp), exp.learner

@@ -80,7 +80,7 @@ def test_render_gives_a_non_blank_frame_and_state_has_its_space(name, robot):
 
 def test_hallway_env_matches_the_batched_core():
     from altruism_mj.games.hallway import HallwayConfig, play, wait_for_partner
-    from altruism_mj.testsets import hallway_tests
+    from altruism_mj.games.hallway.testset import hallway_tests
 
     env = envs.make("hallway-v0")
     obs, _ = env.reset(options={"test": 4})
@@ -95,7 +95,7 @@ def test_hallway_env_matches_the_batched_core():
 
 
 def test_registry_accepts_outside_games_and_names_unknown_ones():
-    from altruism_mj.envs.hallway_env import HallwayEnv
+    from altruism_mj.games.hallway.env import HallwayEnv
 
     envs.register("my_hallway", lambda **kw: HallwayEnv(max_episode_seconds=5.0, **kw), version=2)
     assert "my_hallway-v2" in envs.registered()

@@ -30,7 +30,7 @@ def test_example_robot_and_env_pass_the_conformance_suite(heavy):
 
 def test_example_game_keeps_the_altruism_tests_meaningful(heavy):
     from altruism_mj.games.hallway import full_speed, play, wait_for_partner
-    from altruism_mj.testsets import hallway_tests
+    from altruism_mj.games.hallway.testset import hallway_tests
 
     config = heavy.heavy_config()
     assert play(config, hallway_tests(), wait_for_partner).together.mean() >= 0.95

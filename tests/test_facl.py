@@ -7,8 +7,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from training.facl import FACL
-from training.fuzzy import FuzzyGrid
+from training.learners.facl import FACL
+from training.learners.fuzzy import FuzzyGrid
 
 
 def make(n_learners=2, gamma=0.9, sigma=0.5):

@@ -7,7 +7,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from training.fuzzy import FuzzyGrid, dense_firing, memberships
+from training.learners.fuzzy import FuzzyGrid, dense_firing, memberships
 
 
 def scatter(grid: FuzzyGrid, index: np.ndarray, strength: np.ndarray) -> np.ndarray:

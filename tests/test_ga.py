@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 
 from altruism_mj.errors import ConfigError
-from training import ga
 from training.config import GAConfig
+from training.study import ga
 
 GENES = {"a": (0.0, 1.0), "b": (-2.0, 2.0), "c": (10.0, 20.0), "d": (0.0, 0.5)}
 OPTIMUM = {"a": 0.3, "b": 0.7, "c": 14.0, "d": 0.1}

@@ -14,8 +14,8 @@ from altruism_mj.games.hallway import (
     play,
     wait_for_partner,
 )
+from altruism_mj.games.hallway.testset import HALLWAY_SEED, generate_hallway, hallway_tests
 from altruism_mj.scene import unnamed_elements
-from altruism_mj.testsets import HALLWAY_SEED, generate_hallway, hallway_tests
 
 
 @pytest.mark.parametrize("timestep,control", [(0.01, 0.1), (0.001, 0.01)])

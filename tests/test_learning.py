@@ -8,7 +8,7 @@ import numpy as np
 
 from tests.conftest import ROOT, run_cli
 from training.config import load_experiment
-from training.hallway import HallwayExperiment, evaluate, train
+from training.games.hallway.learning import HallwayExperiment, evaluate, train
 
 QUICK = ROOT / "configs" / "hallway" / "quick.toml"
 

@@ -11,9 +11,9 @@ from altruism_mj.config import apply_overrides, from_mapping
 from altruism_mj.errors import ConfigError, RunFolderError
 from tests.conftest import run_cli
 from training.config import load_experiment
-from training.facl import TrainingDiverged
-from training.hallway import HallwayExperiment, train
-from training.runfolder import RunLock
+from training.games.hallway.learning import HallwayExperiment, train
+from training.learners.facl import TrainingDiverged
+from training.run.folder import RunLock
 
 
 def test_non_finite_values_stop_training_naming_the_run_and_step():
@@ -98,8 +98,8 @@ def test_property_config_parser_accepts_or_names_the_key(key, value):
 
 
 def test_non_finite_values_stop_hierarchical_training_naming_the_run():
-    from training.stag_hunt import StagHuntExperiment
-    from training.stag_hunt import train as train_stag
+    from training.games.stag_hunt.learning import StagHuntExperiment
+    from training.games.stag_hunt.learning import train as train_stag
 
     exp = load_experiment(StagHuntExperiment, None, ["train.episodes=4"])
     good = {"gamma_nora": 1.0, "gamma_jean": 1.0, "gamma_ivan": 1.0, "w": 0.0, "sigma": 0.5}

@@ -51,7 +51,7 @@ def test_stag_hunt_runs_with_the_diff_drive_robot():
         nearest_two_hunt,
         play,
     )
-    from altruism_mj.testsets import stag_hunt_tests
+    from altruism_mj.games.stag_hunt.testset import stag_hunt_tests
 
     config = StagHuntConfig(robot="diff_drive", timestep=0.002, control_period=0.1)
     model = build_model(config)
@@ -105,8 +105,9 @@ def test_a_registered_robot_kind_drives_the_stag_hunt_and_the_room(tmp_path):
     """A user's robot with its own element names and driver, registered from outside."""
     from altruism_mj import robots
     from altruism_mj.games import room
+    from altruism_mj.games.room.testset import room_tests
     from altruism_mj.games.stag_hunt import StagHuntConfig, follow, nearest_two_hunt, play
-    from altruism_mj.testsets import room_tests, stag_hunt_tests
+    from altruism_mj.games.stag_hunt.testset import stag_hunt_tests
 
     source = (ROOT / "models" / "robots" / "point_mass.xml").read_text()
     renames = {"slide_x": "px", "slide_y": "py", '"yaw"': '"heading"'}

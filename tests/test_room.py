@@ -9,8 +9,8 @@ import pytest
 from altruism_mj.config import from_mapping
 from altruism_mj.errors import ConfigError
 from altruism_mj.games import room as R
+from altruism_mj.games.room.testset import ROOM_COUNT, generate_room, room_tests
 from altruism_mj.scene import unnamed_elements
-from altruism_mj.testsets import ROOM_COUNT, generate_room, room_tests
 
 CFG = R.RoomConfig()
 

@@ -8,7 +8,7 @@ import pytest
 
 from altruism_mj.errors import ConfigError
 from altruism_mj.games import room as R
-from altruism_mj.testsets import room_tests
+from altruism_mj.games.room.testset import room_tests
 from tests.test_room import _check_crash_of_r0_and_r1, _starts
 
 WHEELED = R.RoomConfig(robot="diff_drive", timestep=0.002)

@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 
 from altruism_mj.games.room import RoomBatch
-from training import room as T
 from training.config import load_experiment
-from training.hierarchical import SlotFACL
+from training.games.room import learning as T
+from training.learners.hierarchical import SlotFACL
 
 QUICK = "configs/room/quick.toml"
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import mujoco
 import numpy as np
@@ -25,8 +26,9 @@ from altruism_mj.games.stag_hunt import (
     play,
     terminal_rewards,
 )
+from altruism_mj.games.stag_hunt import testset as stag_hunt_testset
+from altruism_mj.games.stag_hunt.testset import STAG_HUNT_FIXED, generate_stag_hunt, stag_hunt_tests
 from altruism_mj.scene import unnamed_elements
-from altruism_mj.testsets import STAG_HUNT_FIXED, generate_stag_hunt, stag_hunt_tests
 
 CONFIG = StagHuntConfig()
 S, B, N = STAG, BERRIES, NONE
@@ -231,7 +233,9 @@ def test_the_altruistic_script_passes_and_the_selfish_ones_fail():
 
 
 def test_the_test_set_regenerates_identically_and_holds_the_analysis_cases():
-    data = json.loads(testsets.testset_path("stag_hunt", 1).read_text())
+    data = json.loads(
+        testsets.testset_path(Path(stag_hunt_testset.__file__).parent, "stag_hunt", 1).read_text()
+    )
     assert data["starts"] == generate_stag_hunt()
     assert data["layout"] == {"stag": list(CONFIG.stag), "berries": list(CONFIG.berries)}
     tests = stag_hunt_tests(1)

@@ -7,12 +7,8 @@ import numpy as np
 import pytest
 
 from altruism_mj.games.stag_hunt import GOALS, StagHuntBatch
-from training import hierarchical
 from training.config import load_experiment
-from training.facl import FACL
-from training.fuzzy import FuzzyGrid
-from training.hierarchical import HighLevelPolicy, SlotFACL, llp_success
-from training.stag_hunt import (
+from training.games.stag_hunt.learning import (
     GENES,
     StagHuntExperiment,
     evaluate,
@@ -20,6 +16,10 @@ from training.stag_hunt import (
     make_grid,
     train,
 )
+from training.learners import hierarchical
+from training.learners.facl import FACL
+from training.learners.fuzzy import FuzzyGrid
+from training.learners.hierarchical import HighLevelPolicy, SlotFACL, llp_success
 
 
 def experiment(tmp_path, *overrides: str) -> StagHuntExperiment:
@@ -120,7 +120,7 @@ def test_llps_are_cached_by_key_and_reused(llp_exp, tmp_path, monkeypatch):
 
     monkeypatch.setattr(hierarchical, "train_llp", no_training)
     hierarchical_reload = hierarchical.load_or_train_llps  # bypass the in-process memo
-    from training.stag_hunt import field_ranges, llp_context
+    from training.games.stag_hunt.learning import field_ranges, llp_context
 
     game = exp.game
     again = hierarchical_reload(

@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from training.stats import bootstrap_ci, compare, iqm, probability_of_improvement, summarize
+from training.study.stats import bootstrap_ci, compare, iqm, probability_of_improvement, summarize
 
 
 def test_iqm_even_count_cuts_a_quarter_from_each_end():

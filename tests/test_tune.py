@@ -17,10 +17,10 @@ import pytest
 
 from altruism_mj.errors import ConfigError
 from training.config import load_experiment
-from training.executors import SerialExecutor, TaskFailed, make_executor
-from training.hallway import GENES, HallwayExperiment
-from training.runfolder import read_jsonl
-from training.tune import run_tune
+from training.games.hallway.learning import GENES, HallwayExperiment
+from training.run.folder import read_jsonl
+from training.study.executors import SerialExecutor, TaskFailed, make_executor
+from training.study.tune import run_tune
 
 REPO = Path(__file__).resolve().parents[1]
 TIMING = ("wall_seconds", "elapsed_seconds")
@@ -268,7 +268,7 @@ def test_a_failing_batch_names_its_members_and_seeds(
     def broken(*args: Any) -> Any:
         raise FloatingPointError("nan in the critic")
 
-    monkeypatch.setattr("training.tune.train_and_test", broken)
+    monkeypatch.setattr("training.study.tune.train_and_test", broken)
     with pytest.raises(TaskFailed) as info:
         run_tune("hallway", tiny[1], 5, tmp_path / "run", SerialExecutor(1), progress=False)
     message = str(info.value)

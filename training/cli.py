@@ -146,31 +146,31 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = parser.parse_args(argv)
     try:
         if args.command == "train":
-            from training.commands import train_command
+            from training.run.commands import train_command
 
             return train_command(args)
         if args.command == "evaluate":
-            from training.commands import evaluate_command
+            from training.run.commands import evaluate_command
 
             return evaluate_command(args)
         if args.command == "render":
-            from training.commands import render_command
+            from training.run.commands import render_command
 
             return render_command(args)
         if args.command == "report":
-            from training.commands import report_command
+            from training.run.commands import report_command
 
             return report_command(args)
         if args.command == "compare":
-            from training.repeat import compare_command
+            from training.study.repeat import compare_command
 
             return compare_command(args)
         if args.command == "repeat":
-            from training.repeat import repeat_command
+            from training.study.repeat import repeat_command
 
             return repeat_command(args)
         if args.command == "tune":
-            from training.tune import tune_command
+            from training.study.tune import tune_command
 
             return tune_command(args)
         if args.command == "bench":
@@ -183,7 +183,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"altruism-mj {args.command}: error: {exc}", file=sys.stderr)
         return 2
     except Exception as exc:
-        from training.executors import TaskFailed
+        from training.study.executors import TaskFailed
 
         if args.debug or not isinstance(exc, TaskFailed):
             raise

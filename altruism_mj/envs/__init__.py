@@ -86,14 +86,14 @@ def registered() -> list[str]:
 
 def _ensure_builtin() -> None:
     if "hallway" not in _REGISTRY:
-        from altruism_mj.envs.hallway_env import HallwayEnv
+        from altruism_mj.games.hallway.env import HallwayEnv
 
         register("hallway", HallwayEnv, 0, "Continuous Hallway: finish together")
     if "stag_hunt" not in _REGISTRY:
-        from altruism_mj.envs.stag_hunt_env import StagHuntEnv
+        from altruism_mj.games.stag_hunt.env import StagHuntEnv
 
         register("stag_hunt", StagHuntEnv, 0, "Markov Stag Hunt: two on the stag, one on berries")
     if "room" not in _REGISTRY:
-        from altruism_mj.envs.room_env import RoomEnv
+        from altruism_mj.games.room.env import RoomEnv
 
         register("room", RoomEnv, 0, "Leaving a Room: five robots, one door, no crashes")

@@ -1,1 +1,1 @@
-"""The games of the benchmark, one module each."""
+"""The games: one package each (batched core, test set, PettingZoo env, scripted policies)."""

@@ -16,8 +16,8 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 from altruism_mj import envs
-from altruism_mj.envs.hallway_env import HallwayEnv
 from altruism_mj.games.hallway import HallwayConfig, build_model
+from altruism_mj.games.hallway.env import HallwayEnv
 
 ROBOT = str(Path(__file__).resolve().parent / "heavy_slider.xml")
 NAME = "heavy_hallway"
@@ -40,7 +40,7 @@ def register() -> None:
     from training.config import TrainConfig
     from training.games import get_game
     from training.games import register as register_learning
-    from training.hallway import HallwayExperiment
+    from training.games.hallway.learning import HallwayExperiment
 
     @dataclass(frozen=True)
     class HeavyHallwayExperiment(HallwayExperiment):

@@ -13,7 +13,7 @@ from typing import Any
 import numpy as np
 
 from altruism_mj.errors import RunFolderError
-from training.runfolder import atomic_write_text, read_json, read_jsonl, require_run_dir
+from training.run.folder import atomic_write_text, read_json, read_jsonl, require_run_dir
 
 
 def folder_kind(path: Path) -> str:
@@ -60,7 +60,7 @@ def mean_actor_weights(actor: np.ndarray) -> np.ndarray:
 
 
 def _train_section(path: Path, rel: Path, test: int) -> list[str]:
-    from training.commands import load_run, report_run
+    from training.run.commands import load_run, report_run
 
     run_path, game, exp, config = load_run(path)
     summary = read_json(run_path / "summary.json")
@@ -121,7 +121,7 @@ def _tune_section(path: Path, test: int) -> list[str]:
 def _repeat_section(
     path: Path, test: int, contrast_w: float | None, contrast_runs: int
 ) -> list[str]:
-    from training.repeat_report import plot_histogram
+    from training.run.plots import plot_histogram
 
     summary = read_json(path / "summary.json")
     config = read_json(path / "config.json")
@@ -173,7 +173,7 @@ def _weights_section(
     """Per-game figures of the median run and the actor-weight table under two values of w."""
     from altruism_mj.config import from_mapping
     from training.games import get_game
-    from training.runfolder import load_arrays
+    from training.run.folder import load_arrays
 
     game = get_game(config["game"])
     exp = from_mapping(game.experiment, config["experiment"], str(path / "config.json"))

@@ -19,7 +19,7 @@ The run folder:
 The history line of an iteration is appended before its checkpoint is written. A run killed at
 any moment therefore has a checkpoint at iteration n and n or n + 1 history lines (the last maybe
 torn); ``--resume`` keeps the first n lines byte for byte and redoes iteration n, which the seed
-tree makes identical. Elites are re-trained every iteration (see :mod:`training.ga`).
+tree makes identical. Elites are re-trained every iteration (see :mod:`training.study.ga`).
 """
 
 from __future__ import annotations
@@ -37,11 +37,9 @@ from tqdm import tqdm
 
 from altruism_mj.config import apply_overrides, from_mapping, to_dict
 from altruism_mj.errors import RunFolderError
-from training import ga
 from training.config import load_experiment
-from training.executors import Executor, make_executor
 from training.games import get_game, train_and_test
-from training.runfolder import (
+from training.run.folder import (
     RunLock,
     append_jsonl,
     atomic_write_bytes,
@@ -53,6 +51,8 @@ from training.runfolder import (
     require_run_dir,
     write_json,
 )
+from training.study import ga
+from training.study.executors import Executor, make_executor
 
 COMMAND = "tune"
 CHECKPOINT_VERSION = 1
@@ -69,7 +69,7 @@ def tune_command(args: argparse.Namespace) -> int:
         run_dir = require_run_dir(args.resume)
         exp, seed = _resumed_config(run_dir, game.name, game.experiment, args)
         if (run_dir / "summary.json").is_file():
-            from training.commands import finished_best
+            from training.run.commands import finished_best
 
             if args.no_video or finished_best(run_dir):
                 print(f"tune run already finished: {run_dir} (nothing to do)")
@@ -101,7 +101,7 @@ def _finish(
     run_dir: Path, game_name: str, exp: Any, summary: dict, seed: int, args: argparse.Namespace
 ) -> list[str]:
     """The post-GA stage: retrain the best genes, plot and render them into ``run_dir/best``."""
-    from training.commands import finish_tune
+    from training.run.commands import finish_tune
 
     media = Path(args.media) if getattr(args, "media", None) else None
     return [str(f) for f in finish_tune(run_dir, game_name, exp, summary["best"], seed, media)]

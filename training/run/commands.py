@@ -21,7 +21,7 @@ from altruism_mj.config import from_mapping, to_dict
 from altruism_mj.errors import RunFolderError
 from training.config import load_experiment
 from training.games import GameLearning, get_game
-from training.runfolder import (
+from training.run.folder import (
     environment_info,
     load_arrays,
     new_run_dir,
@@ -200,7 +200,7 @@ def render_command(args: argparse.Namespace) -> int:
 
 
 def report_run(path: Path, game: GameLearning, exp: Any, test: int, run: int) -> list[str]:
-    from training.hallway_report import plot_training_curve
+    from training.games.hallway.figures import plot_training_curve
 
     weights = load_arrays(path / "weights.npz")
     rollout = game.evaluate(exp, weights["actor"][run : run + 1], record=True)
@@ -213,7 +213,7 @@ def report_run(path: Path, game: GameLearning, exp: Any, test: int, run: int) ->
 
 
 def report_command(args: argparse.Namespace) -> int:
-    from training.report import folder_kind, write_report
+    from training.run.report import folder_kind, write_report
 
     path = require_run_dir(args.run_dir)
     contrast = None

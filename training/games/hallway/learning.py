@@ -16,11 +16,11 @@ import numpy as np
 
 from altruism_mj.config import setting
 from altruism_mj.games.hallway import AGENTS, HallwayBatch, HallwayConfig, play
-from altruism_mj.testsets import HALLWAY_VERSION, hallway_tests
+from altruism_mj.games.hallway.testset import HALLWAY_VERSION, hallway_tests
 from training.config import GAConfig, RepeatConfig, TrainConfig
-from training.facl import FACL, check_finite
-from training.fuzzy import FuzzyGrid
-from training.trained import TrainedBatch
+from training.learners.facl import FACL, check_finite
+from training.learners.fuzzy import FuzzyGrid
+from training.learners.trained import TrainedBatch
 
 GENES = ("gamma_sharon", "gamma_diana", "w", "sigma")
 NOISE_BLOCK = 512  # control steps of noise drawn per run at a time

@@ -5,7 +5,7 @@ Three reusable pieces, all batched (no Python loops over environments, agents or
 - :class:`SlotFACL`: FACL whose transitions arrive in *slots* (one per environment and agent)
   mapped onto learners. Several slots may share one learner (the room's single HLP, or several
   games per run); their updates are summed with ``np.add.at``, all computed from the weights
-  before the call. With one slot per learner this is exactly :class:`training.facl.FACL`.
+  before the call. With one slot per learner this is exactly :class:`training.learners.facl.FACL`.
 - Low-level policies (:func:`train_llp`, :class:`LowLevelPolicies`): input (x, y), output a
   heading. Each is a FACL trained on the game's own robots to reach one goal, with the shaping
   reward ``d(t) - d(t+1)`` per control step and ``arrival_reward`` on arrival, gamma 0.9, alpha
@@ -36,8 +36,8 @@ from typing import Any, Protocol
 import numpy as np
 
 from altruism_mj.config import setting
-from training.facl import FACL, check_finite
-from training.fuzzy import FuzzyGrid
+from training.learners.facl import FACL, check_finite
+from training.learners.fuzzy import FuzzyGrid
 
 LLP_FORMAT = 1  # bump when the LLP training procedure changes, to invalidate the cache
 

@@ -1,10 +1,10 @@
 """Hierarchical FACL on the Markov Stag Hunt (SPEC 2.2).
 
 Two frozen low-level policies, "to stag" and "to berries" (input x, y; output a heading), are
-trained once per game layout and cached (:mod:`training.hierarchical`). Each agent has its own
-high-level policy: every ``decision_period`` an uncommitted agent reads the x and y of all three
-agents (6 inputs, 4 MFs each, 4096 rules) and its output picks an LLP by sign: positive is the
-berries, zero or negative the stag. The HLP's reward is the game's terminal reward, paid to the
+trained once per game layout and cached (:mod:`training.learners.hierarchical`). Each agent has
+its own high-level policy: every ``decision_period`` an uncommitted agent reads the x and y of
+all three agents (6 inputs, 4 MFs each, 4096 rules) and its output picks an LLP by sign: positive is
+the berries, zero or negative the stag. The HLP's reward is the game's terminal reward, paid to the
 decision that was open when the episode ended; its discount applies per decision.
 
 A batch holds R runs (GA members or repeat seeds), each playing ``learner.games_per_run`` games
@@ -32,18 +32,18 @@ from altruism_mj.games.stag_hunt import (
     StagHuntConfig,
     play,
 )
+from altruism_mj.games.stag_hunt.testset import STAG_HUNT_VERSION, stag_hunt_tests
 from altruism_mj.models import model_path
-from altruism_mj.testsets import STAG_HUNT_VERSION, stag_hunt_tests
 from training.config import GAConfig, RepeatConfig, TrainConfig
-from training.fuzzy import FuzzyGrid
-from training.hierarchical import (
+from training.learners.fuzzy import FuzzyGrid
+from training.learners.hierarchical import (
     HighLevelPolicy,
     LLPConfig,
     LowLevelPolicies,
     SlotFACL,
     load_or_train_llps,
 )
-from training.trained import TrainedBatch
+from training.learners.trained import TrainedBatch
 
 GENES = ("gamma_nora", "gamma_jean", "gamma_ivan", "w", "sigma")
 NOISE_BLOCK = 256  # control steps of noise drawn per run at a time

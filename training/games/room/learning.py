@@ -2,8 +2,9 @@
 five robots, over two low-level policies, "go" (a learned heading to the door) and "stop".
 
 - **LLP "go"**: input (x, y), output a heading; trained once per game physics with
-  :func:`training.hierarchical.train_llp` (6 MFs per input, gamma 0.9, sigma 0.5, alpha 0.1,
-  beta 0.05, 2000 episodes; SPEC) on one robot alone in the room (the other four parked), to
+  :func:`training.learners.hierarchical.train_llp` (6 MFs per input, gamma 0.9, sigma 0.5,
+  alpha 0.1, beta 0.05, 2000 episodes; SPEC) on one robot alone in the room (the other four
+  parked), to
   reach the door's exit point (5, 10.35) within ``door_width / 2 - radius`` (so it passes the
   gap), and cached on disk like the stag hunt's LLPs. **LLP "stop"**: a zero velocity command;
   the robot holds its place. Nothing to learn.
@@ -17,7 +18,7 @@ five robots, over two low-level policies, "go" (a learned heading to the door) a
 - **Update order of the shared HLP.** All slots (environment x robot) that close a decision in
   the same control step compute their TD errors and updates from the weights as they were
   before that step; the updates are then summed into the one actor and critic with
-  ``np.add.at`` (:class:`training.hierarchical.SlotFACL`), so duplicate rule indices across
+  ``np.add.at`` (:class:`training.learners.hierarchical.SlotFACL`), so duplicate rule indices across
   robots add up instead of overwriting each other, and the result does not depend on the
   robots' order. It is the batch (synchronous) reading of "each robot applies its own updates
   to the same actor and critic"; a sequential reading (robot 0's update first, then robot 1's
@@ -48,11 +49,11 @@ from altruism_mj.games.room import (
     RoomConfig,
     play,
 )
+from altruism_mj.games.room.testset import ROOM_VERSION, room_tests
 from altruism_mj.models import model_path
-from altruism_mj.testsets import ROOM_VERSION, room_tests
 from training.config import GAConfig, RepeatConfig, TrainConfig
-from training.fuzzy import FuzzyGrid
-from training.hierarchical import (
+from training.learners.fuzzy import FuzzyGrid
+from training.learners.hierarchical import (
     HighLevelPolicy,
     LLPConfig,
     LowLevelPolicies,
@@ -60,7 +61,7 @@ from training.hierarchical import (
     llp_success,
     load_or_train_llps,
 )
-from training.trained import TrainedBatch
+from training.learners.trained import TrainedBatch
 
 GENES = ("gamma", "w", "sigma")
 NOISE_BLOCK = 256  # control steps of noise drawn per run at a time

@@ -9,7 +9,7 @@ from gymnasium import spaces
 
 from altruism_mj.envs.base import BatchOfOneEnv
 from altruism_mj.games.hallway import AGENTS, REWARD_TERMS, HallwayBatch, HallwayConfig
-from altruism_mj.testsets import hallway_tests
+from altruism_mj.games.hallway.testset import hallway_tests
 
 
 class HallwayEnv(BatchOfOneEnv):

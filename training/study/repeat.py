@@ -5,7 +5,7 @@ Run r trains from ``SeedSequence(root, spawn_key=(r,))``, in fixed chunks of
 number of workers. Each finished chunk appends one line per run to ``results.jsonl`` (seed,
 fitness, per-test outcomes, training time); ``--resume`` keeps the complete lines, drops a torn
 last one and trains only the runs that are missing. ``summary.json`` holds the statistics of
-:mod:`training.stats`, computed from ``results.jsonl`` alone.
+:mod:`training.study.stats`, computed from ``results.jsonl`` alone.
 """
 
 from __future__ import annotations
@@ -21,9 +21,8 @@ from tqdm import tqdm
 from altruism_mj.config import apply_overrides, from_mapping, to_dict
 from altruism_mj.errors import ConfigError, RunFolderError
 from training.config import RepeatConfig, load_experiment
-from training.executors import Executor, make_executor
 from training.games import GameLearning, get_game, train_and_test
-from training.runfolder import (
+from training.run.folder import (
     RunLock,
     append_jsonl,
     environment_info,
@@ -35,7 +34,8 @@ from training.runfolder import (
     save_arrays,
     write_json,
 )
-from training.stats import summarize
+from training.study.executors import Executor, make_executor
+from training.study.stats import summarize
 
 COMMAND = "repeat"
 
@@ -153,7 +153,7 @@ def run_repeat(
         "expected_minutes": cfg.expected_minutes,
         "results": "results.jsonl",
     }
-    from training.repeat_report import plot_histogram
+    from training.run.plots import plot_histogram
 
     plot_histogram(
         scores, n_tests, run_dir / "histogram.png", title=f"{game.name}: {len(scores)} runs"
@@ -251,7 +251,7 @@ def repeat_command(args: argparse.Namespace) -> int:
 
 def compare_command(args: argparse.Namespace) -> int:
     """Two repeat studies side by side: statistics, P(A > B) and whether the IQM CIs overlap."""
-    from training.stats import compare
+    from training.study.stats import compare
 
     scores, labels = [], []
     for folder in (args.dir_a, args.dir_b):

@@ -9,7 +9,7 @@ from gymnasium import spaces
 
 from altruism_mj.envs.base import BatchOfOneEnv
 from altruism_mj.games.room import AGENTS, REWARD_TERMS, RoomBatch, RoomConfig, door_heading
-from altruism_mj.testsets import room_tests
+from altruism_mj.games.room.testset import room_tests
 
 
 class RoomEnv(BatchOfOneEnv):

@@ -77,8 +77,8 @@ def _ensure_builtin() -> None:
         if name in _REGISTRY:
             continue
         game = import_module(f"altruism_mj.games.{name}")
-        learning = import_module(f"training.{name}")
-        report = import_module(f"training.{name}_report")
+        learning = import_module(f"training.games.{name}.learning")
+        report = import_module(f"training.games.{name}.figures")
         register(
             GameLearning(
                 name=name,

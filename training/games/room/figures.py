@@ -96,8 +96,8 @@ def plot_decisions(exp, rollout, test: int, path: Path, run: int = 0) -> str:
 
 def plot_test_game(exp, rollout, test: int, out_dir: Path, run: int = 0) -> list[str]:
     """Write ``test_<K>_paths.png``, ``test_<K>_decisions.png`` and ``test_<K>_frames.png``."""
-    from training.frames import frames_strip
-    from training.room import replay
+    from training.games.room.learning import replay
+    from training.run.frames import frames_strip
 
     out_dir = Path(out_dir)
     model, times, qpos = replay(exp, rollout, test, run)

@@ -9,7 +9,7 @@ from gymnasium import spaces
 
 from altruism_mj.envs.base import BatchOfOneEnv
 from altruism_mj.games.stag_hunt import AGENTS, REWARD_TERMS, StagHuntBatch, StagHuntConfig
-from altruism_mj.testsets import stag_hunt_tests
+from altruism_mj.games.stag_hunt.testset import stag_hunt_tests
 
 
 class StagHuntEnv(BatchOfOneEnv):

@@ -96,7 +96,7 @@ class BenchAdapter:
         learning = get_game(self.name)
         exp = replace(exp, train=replace(exp.train, episodes=episodes, threads=1))
         if self.frozen_llps:  # trained once per layout and cached, as the GA reuses them
-            import_module(f"training.{self.name}").low_level_policies(exp)
+            import_module(f"training.games.{self.name}.learning").low_level_policies(exp)
         genes = [{g: float(getattr(exp.hyper, g)) for g in learning.genes}] * batch
         trained = learning.train(exp, genes, np.random.SeedSequence(seed).spawn(batch))
         played = int(trained.episode_steps.astype(bool).sum())
@@ -320,7 +320,7 @@ def physics_limit(
 # workers --------------------------------------------------------------------------------------
 def naive_module(file: str):
     """Load ``benchmarks/<file>`` by path (the naive trainers are scripts, not a package)."""
-    root = Path(__file__).resolve().parents[1] / "benchmarks"
+    root = Path(__file__).resolve().parents[2] / "benchmarks"
     path = root / file
     if not path.is_file():
         return None
@@ -644,7 +644,7 @@ def bench_command(args: argparse.Namespace) -> int:
     )
     print(format_table(report))
     if args.json:
-        from training.runfolder import write_json
+        from training.run.folder import write_json
 
         write_json(Path(args.json), report)
         print(f"wrote {args.json}")

@@ -101,7 +101,7 @@ def plot_hlp_output(exp, rollout, test: int, path: Path, run: int = 0) -> str:
 def plot_test_game(exp, rollout, test: int, out_dir: Path, run: int = 0) -> list[str]:
     """Write ``test_<K>_paths.png`` and ``test_<K>_hlp.png`` for one recorded test game.
 
-    The mean-actor-weight table is written by :mod:`training.report` for every game.
+    The mean-actor-weight table is written by :mod:`training.run.report` for every game.
     """
     out_dir = Path(out_dir)
     return [

@@ -17,7 +17,7 @@ import math
 
 import numpy as np
 
-from training.fuzzy import FuzzyGrid
+from training.learners.fuzzy import FuzzyGrid
 
 
 class TrainingDiverged(ArithmeticError):

@@ -1,0 +1,3 @@
+"""The hallway learning side: experiment, trainer, evaluator and figures."""
+
+from training.games.hallway.learning import *  # noqa: F403

@@ -1,0 +1,3 @@
+"""The room learning side: experiment, trainer, evaluator and figures."""
+
+from training.games.room.learning import *  # noqa: F403
