@@ -10,7 +10,7 @@ SEED ?= 0
 help:
 	@echo "make demo   set up, then tune the hallway at quick scale (plots + test video in runs/demo, media/)"
 	@echo "make test   set up, then lint and run the test suite"
-	@echo "make lint   ruff check and format check"
+	@echo "make lint   ruff check, format check and mypy over altruism_mj/ and training/"
 	@echo "make bench  measure training throughput"
 
 $(STAMP): pyproject.toml scripts/setup_system.sh
@@ -24,7 +24,7 @@ setup: $(STAMP)
 
 demo: setup
 	rm -rf runs/demo
-	$(BIN)/altruism-mj tune hallway --config configs/hallway/quick.toml --seed $(SEED) --out runs/demo --media media
+	$(BIN)/altruism-mj tune hallway --config quick --seed $(SEED) --out runs/demo --media media
 	$(BIN)/altruism-mj report runs/demo
 	sed "s#(best/#(#g" runs/demo/report.md > media/hallway/report.md  # the media copy is flat
 
@@ -34,6 +34,7 @@ test: setup lint
 lint: setup
 	$(BIN)/ruff check .
 	$(BIN)/ruff format --check .
+	$(BIN)/mypy
 
 format: setup
 	$(BIN)/ruff format .

@@ -70,7 +70,7 @@ def _check_range(value: Any, key: str, source: str, meta: Mapping[str, Any]) -> 
 
 def _convert(value: Any, tp: Any, key: str, source: str, base: Any = None) -> Any:
     origin = typing.get_origin(tp)
-    if dataclasses.is_dataclass(tp):
+    if isinstance(tp, type) and dataclasses.is_dataclass(tp):
         if not isinstance(value, Mapping):
             raise ConfigError(f"{source}: '{key}' must be a table, got {value!r}")
         return from_mapping(tp, value, source, prefix=f"{key}.", base=base)
@@ -104,10 +104,10 @@ def _convert(value: Any, tp: Any, key: str, source: str, base: Any = None) -> An
             raise ConfigError(f"{source}: '{key}' must be a table, got {value!r}")
         return {str(k): _convert(v, value_type, f"{key}.{k}", source) for k, v in value.items()}
     if origin in (types.UnionType, typing.Union):
-        args = [a for a in typing.get_args(tp) if a is not type(None)]
+        members = [a for a in typing.get_args(tp) if a is not type(None)]
         if value is None:
             return None
-        return _convert(value, args[0], key, source)
+        return _convert(value, members[0], key, source)
     raise ConfigError(f"{source}: '{key}' has unsupported type {_type_name(tp)}")
 
 
@@ -224,6 +224,6 @@ def describe(cls: type) -> list[tuple[str, str, Any]]:
     """(name, doc, default) for each field: used to document configs."""
     out = []
     for f in dataclasses.fields(cls):
-        default = f.default if f.default is not dataclasses.MISSING else f.default_factory()  # type: ignore[misc]
+        default = f.default if f.default_factory is dataclasses.MISSING else f.default_factory()
         out.append((f.name, f.metadata.get("doc", ""), default))
     return out

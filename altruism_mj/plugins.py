@@ -2,19 +2,51 @@
 
 from __future__ import annotations
 
+import os
+from collections.abc import Callable
+from importlib import import_module
 from importlib.metadata import entry_points
+from typing import Any
 
+from altruism_mj.errors import ConfigError
+
+#: Modules to import before the registries are read, comma-separated: a package that is not
+#: installed (an example folder, a script's own game) registers itself when imported.
+PLUGINS_VARIABLE = "ALTRUISM_MJ_PLUGINS"
 _LOADED: set[str] = set()
 
 
-def load_entry_points(group: str) -> None:
-    """Call every ``group`` entry point once per process; each registers what it adds.
+def plugin_modules() -> list[str]:
+    """The modules named in ``$ALTRUISM_MJ_PLUGINS``, in order."""
+    return [n.strip() for n in os.environ.get(PLUGINS_VARIABLE, "").split(",") if n.strip()]
 
-    The group is marked loaded before its entry points run, so one that uses the registry
-    it extends (``envs.make`` in a plugin, say) does not load the group again.
+
+def import_plugins(names: list[str] | None = None, source: str = PLUGINS_VARIABLE) -> None:
+    """Import plugin modules (default: ``$ALTRUISM_MJ_PLUGINS``); each registers what it adds.
+
+    A run folder records the plugins it was made with and imports them again when it is
+    opened, so ``report``, ``evaluate`` and ``--resume`` work without the variable.
+    """
+    for name in plugin_modules() if names is None else names:
+        try:
+            import_module(name)
+        except ImportError as err:
+            raise ConfigError(f"{source}: cannot import plugin '{name}' ({err})") from None
+
+
+def load_entry_points(group: str, accept: Callable[[Any], bool] | None = None) -> None:
+    """Load every ``group`` entry point once per process; each registers what it adds.
+
+    An entry point's object is either something ``accept`` takes (a game's spec, say; ``accept``
+    registers it and returns True) or a callable taking no arguments that registers what it
+    adds. The group is marked loaded before its entry points run, so one that uses the
+    registry it extends (``envs.make`` in a plugin, say) does not load the group again.
     """
     if group in _LOADED:
         return
     _LOADED.add(group)
+    import_plugins()
     for entry in entry_points(group=group):
-        entry.load()()
+        obj = entry.load()
+        if accept is None or not accept(obj):
+            obj()

@@ -57,6 +57,6 @@ def write_mp4(frames: np.ndarray, path: str | Path, fps: int = 30) -> Path:
     tmp = path.with_name(f".{path.stem}.tmp.mp4")
     with imageio.get_writer(tmp, fps=fps, codec="libx264", quality=7, macro_block_size=8) as writer:
         for frame in frames:
-            writer.append_data(frame)
+            writer.append_data(frame)  # type: ignore[attr-defined]  # imageio's v2 writer
     tmp.replace(path)
     return path

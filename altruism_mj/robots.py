@@ -10,6 +10,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any, ClassVar, Protocol
 
 import mujoco
 import numpy as np
@@ -60,6 +61,33 @@ PLANAR_INTERFACE = RobotInterface(
 )
 
 
+class Driver(Protocol):
+    """What a planar robot's driver offers the games (its pose API), as a type.
+
+    Arrays are (n_envs, n_agents, ...); ``ids`` selects environments. ``max_timestep`` is the
+    coarsest physics step the robot is stable at (None: any); ``upright`` says the body never
+    tilts, so its collision hull stays above its xy.
+    """
+
+    max_timestep: ClassVar[float | None]
+    upright: ClassVar[bool]
+
+    def __init__(
+        self, sim: Any, agents: Sequence[str], interface: RobotInterface = ...
+    ) -> None: ...
+    def xy(self, ids: np.ndarray | None = None) -> np.ndarray: ...
+    def yaw(self) -> np.ndarray: ...
+    def point(self, offset: np.ndarray, ids: np.ndarray | None = None) -> np.ndarray: ...
+    def velocity(self, ids: np.ndarray | None = None) -> np.ndarray: ...
+    def place(self, ids: np.ndarray, xy: np.ndarray) -> None: ...
+    def write_pose(self, qpos: np.ndarray, xy: np.ndarray, yaw: np.ndarray) -> None: ...
+    def set_pose(self, ids: np.ndarray, xy: np.ndarray, yaw: np.ndarray) -> None: ...
+    def stop(self, env: np.ndarray, agent: np.ndarray) -> None: ...
+    def halt(self, env: np.ndarray, agent: np.ndarray) -> None: ...
+    def move_to(self, env: np.ndarray, agent: np.ndarray, xy: np.ndarray) -> None: ...
+    def apply(self, heading: np.ndarray, speed: np.ndarray) -> None: ...
+
+
 class PlanarDriver:
     """Maps (heading, speed) arrays (n_envs, n_agents) onto planar robots' actuators.
 
@@ -68,8 +96,8 @@ class PlanarDriver:
     instead of spinning when the heading crosses +-pi. A stopped agent keeps its yaw target.
     """
 
-    max_timestep: float | None = None  # servo-driven slides are stable at any game timestep
-    upright = True  # slides and a yaw hinge: the body never tilts
+    max_timestep: ClassVar[float | None] = None  # servo-driven slides: stable at any timestep
+    upright: ClassVar[bool] = True  # slides and a yaw hinge: the body never tilts
 
     def __init__(self, sim, agents: Sequence[str], interface: RobotInterface = PLANAR_INTERFACE):
         slide_x, slide_y, yaw = interface.joints
@@ -190,8 +218,8 @@ class DiffDriveDriver:
     user's own diff-drive file with other sizes works unchanged. A robot with speed 0 stops.
     """
 
-    max_timestep: float | None = 0.002  # wheel-floor contact needs a fine step
-    upright = False  # the chassis pitches and rolls on its wheels
+    max_timestep: ClassVar[float | None] = 0.002  # wheel-floor contact needs a fine step
+    upright: ClassVar[bool] = False  # the chassis pitches and rolls on its wheels
 
     def __init__(
         self,
@@ -309,13 +337,13 @@ class DiffDriveDriver:
 
 #: The kinds of planar robot the stag hunt and the room can drive, tried in order: each is an
 #: interface (the elements a file must have) and the driver class that moves such a robot.
-PLANAR_ROBOTS: list[tuple[RobotInterface, type]] = [
+PLANAR_ROBOTS: list[tuple[RobotInterface, type[Driver]]] = [
     (PLANAR_INTERFACE, PlanarDriver),
     (DIFF_DRIVE_INTERFACE, DiffDriveDriver),
 ]
 
 
-def register_planar_robot(interface: RobotInterface, driver: type) -> None:
+def register_planar_robot(interface: RobotInterface, driver: type[Driver]) -> None:
     """Teach the planar games a new kind of robot, from a user's package.
 
     Files that offer ``interface`` are then driven by ``driver(sim, agents, interface)``, which
@@ -337,7 +365,9 @@ _DRIVER_API = (
 )  # fmt: skip
 
 
-def planar_robot(robot: str | Path, timestep: float | None = None) -> tuple[RobotInterface, type]:
+def planar_robot(
+    robot: str | Path, timestep: float | None = None
+) -> tuple[RobotInterface, type[Driver]]:
     """The interface and driver class of a planar mobile robot file (point mass, diff drive or
     a registered kind).
 
@@ -354,7 +384,7 @@ def planar_robot(robot: str | Path, timestep: float | None = None) -> tuple[Robo
     return interface, driver
 
 
-def _recognise(robot: str | Path) -> tuple[RobotInterface, type]:
+def _recognise(robot: str | Path) -> tuple[RobotInterface, type[Driver]]:
     load_entry_points("altruism_mj.robots")
     errors = {}
     for interface, driver in PLANAR_ROBOTS:

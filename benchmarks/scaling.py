@@ -13,26 +13,38 @@ from __future__ import annotations
 import argparse
 import json
 
-from training.bench import ADAPTERS, machine_info, physics_limit, training_throughput
+from training.bench import (
+    bench_game,
+    machine_info,
+    physics_limit,
+    read_experiment,
+    training_throughput,
+)
+from training.games import game_names
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--game", default="hallway", choices=sorted(ADAPTERS))
+    parser.add_argument("--game", default="hallway", choices=game_names())
     parser.add_argument("--config", default=None, help="default: configs/GAME/quick.toml")
     parser.add_argument("--batches", type=int, nargs="+", default=[1, 8, 32, 128])
     parser.add_argument("--workers", type=int, nargs="+", default=[1, 2])
     parser.add_argument("--seconds", type=float, default=10.0)
     parser.add_argument("--json", default=None)
     args = parser.parse_args()
-    adapter = ADAPTERS[args.game]
-    exp = adapter.load(args.config or f"configs/{args.game}/quick.toml")
+    game = bench_game(args.game)
+    if game.scene is None:
+        parser.error(f"{args.game} declares no bench scene: no physics limit to scale against")
+    exp, _ = read_experiment(game, "quick", args.config)
+    if exp is None:
+        parser.error(f"no quick config for {args.game}: pass --config PATH")
+    scene = game.scene(exp.game)
     machine = machine_info()
     rows = []
     for workers in args.workers:
-        limit = physics_limit(adapter, exp, args.seconds, workers)
+        limit = physics_limit(scene, args.seconds, workers)
         for batch in args.batches:
-            trained = training_throughput(adapter, exp, batch, args.seconds, workers)
+            trained = training_throughput(game.learning, exp, batch, args.seconds, workers)
             rows.append(
                 {
                     "workers": workers,

@@ -4,12 +4,14 @@ baseline checked against the package: same rules, same learning maths, dense ins
 from __future__ import annotations
 
 import json
+from dataclasses import dataclass, replace
+from importlib import import_module
 
 import numpy as np
 import pytest
 
+from altruism_mj.contract import PlanarAction
 from tests.conftest import ROOT, run_cli
-from training.bench import naive_module
 
 FIELDS = (
     "limit_steps_per_s",
@@ -41,19 +43,118 @@ def test_bench_runs_and_writes_every_field(tmp_path):
             assert np.isfinite(row[key]) and row[key] > 0, (game, key)
         assert row["batch"] == 4  # the quick GA's members_per_batch
         assert row["limit_method"] in ("batch", "rollout")
+        assert row["missing"] == {}  # scene, naive baseline and both configs all found
         assert game in result.stdout
     assert report["games"]["room"]["substeps"] == 10  # the room's physics: 0.02 s, 0.2 s
     assert "train/limit" in result.stdout
 
 
-def test_a_game_without_an_adapter_is_skipped(monkeypatch):
+def test_every_builtin_game_declares_its_bench_parts():
+    from training.bench import bench_game
+
+    for name in ("hallway", "stag_hunt", "room"):
+        game = bench_game(name)
+        assert game.scene is not None and game.naive == f"training.bench.naive.{name}"
+
+
+def test_the_planar_bench_scene_drives_through_the_robot_driver():
+    """The stag hunt's limit robots: on the field, each commanded at full speed along its
+    heading, facing it (the point-mass driver's velocity servos and yaw target)."""
+    import mujoco
+
+    from altruism_mj.games.stag_hunt import AGENTS, StagHuntConfig
+    from altruism_mj.games.stag_hunt.bench_scene import bench_scene
+
+    config = StagHuntConfig()
+    scene = bench_scene(config)
+    model = scene.model
+    qpos, ctrl = np.tile(model.qpos0, (50, 1)), np.zeros((50, model.nu))
+    scene.randomize(qpos, ctrl, np.random.default_rng(0))
+
+    def column(kind, name):
+        return [mujoco.mj_name2id(model, kind, f"{a}/{name}") for a in AGENTS]
+
+    vx = ctrl[:, column(mujoco.mjtObj.mjOBJ_ACTUATOR, "vel_x")]
+    vy = ctrl[:, column(mujoco.mjtObj.mjOBJ_ACTUATOR, "vel_y")]
+    turn = ctrl[:, column(mujoco.mjtObj.mjOBJ_ACTUATOR, "turn")]
+    yaw = qpos[:, model.jnt_qposadr[column(mujoco.mjtObj.mjOBJ_JOINT, "yaw")]]
+    np.testing.assert_allclose(np.hypot(vx, vy), config.speed)
+    np.testing.assert_allclose(np.arctan2(vy, vx), turn, atol=1e-12)
+    np.testing.assert_allclose(turn, yaw)
+    for axis in ("slide_x", "slide_y"):
+        joints = column(mujoco.mjtObj.mjOBJ_JOINT, axis)
+        lo, hi = model.jnt_range[joints].T
+        x = qpos[:, model.jnt_qposadr[joints]]
+        assert ((x >= lo - 1e-9) & (x <= hi + 1e-9)).all()  # inside the fence
+
+
+COPY = "hallway_copy"
+
+
+@pytest.fixture
+def outside_game():
+    """A renamed copy of the hallway's learning entry, registered as an outside package does
+    (examples/heavy_hallway): no bench scene, no naive baseline, no configs."""
+    from training import games
+
+    games.register(replace(games.get_game("hallway"), name=COPY))
+    yield COPY
+    games._REGISTRY.pop(COPY, None)
+
+
+def test_a_game_registered_from_outside_is_benched(outside_game):
     from training import bench
 
-    monkeypatch.delitem(bench.ADAPTERS, "hallway")
-    report = bench.run_bench(["hallway"], None, 0.1, 1, say=lambda s: None)
-    assert report["games"] == {}
-    assert "no bench adapter" in report["skipped"]["hallway"]
-    assert "skipped" in bench.format_table(report)
+    report = bench.run_bench([outside_game], None, 0.1, 1, say=lambda s: None)
+    row = report["games"][outside_game]
+    assert np.isfinite(row["train_steps_per_s"]) and row["train_steps_per_s"] > 0
+    assert row["batch"] == 4  # the experiment's default ga.members_per_batch
+    for key in ("limit_steps_per_s", "naive_steps_per_s", "ratio_limit", "ratio_naive",
+                "paper_ga_cpu_hours", "paper_ga_wall_hours_64_cores"):  # fmt: skip
+        assert row[key] is None, key
+    assert row["targets_met"] == {"ratio_limit": None, "ratio_naive": None}
+    assert set(row["missing"]) == {"config", "limit", "naive", "paper"}
+    table = bench.format_table(report)
+    row_line = next(t for t in table.splitlines() if t.startswith(f"{outside_game} "))
+    rest = row_line[len(outside_game) :]  # the fixed-width columns after the name
+    limit, training, naive = rest[15:25].strip(), rest[26:36].strip(), rest[37:47].strip()
+    assert (limit, naive) == ("-", "-") and training not in ("", "-")
+    assert "no bench scene" in table and "no naive baseline" in table
+
+
+def test_an_experiment_that_cannot_reach_a_worker_is_reported_not_skipped(outside_game):
+    """An experiment of a local class cannot be pickled to the timing processes: the training
+    column is blank and the table says why."""
+    from training import bench, games
+    from training.games.hallway.learning import HallwayExperiment
+
+    @dataclass(frozen=True)
+    class LocalExperiment(HallwayExperiment):
+        pass
+
+    games.register(replace(games.get_game(COPY), experiment=LocalExperiment))
+    report = bench.run_bench([outside_game], None, 0.1, 1, say=lambda s: None)
+    row = report["games"][outside_game]
+    assert row["train_steps_per_s"] is None and row["paper_ga_cpu_hours"] is None
+    assert "does not pickle" in row["missing"]["training"]
+    assert "does not pickle" in bench.format_table(report)
+
+
+def test_a_game_a_worker_cannot_find_is_reported_not_skipped(outside_game):
+    """A learning entry that does not pickle (its trainer a closure) is looked up by name in
+    the worker; registered only in this process, it is not found there: reported, no crash."""
+    from training import bench, games
+
+    hallway = games.get_game("hallway")
+
+    def train(*args, **kwargs):
+        return hallway.train(*args, **kwargs)
+
+    games.register(replace(games.get_game(COPY), train=train))
+    report = bench.run_bench([outside_game], None, 0.1, 1, say=lambda s: None)
+    row = report["games"][outside_game]
+    assert row["train_steps_per_s"] is None
+    assert f"cannot find game '{COPY}'" in row["missing"]["training"]
 
 
 def test_bench_refuses_bad_arguments():
@@ -66,7 +167,7 @@ def test_bench_refuses_bad_arguments():
 # the naive baseline is honest: the same game and learning, only dense and one env at a time ---
 @pytest.fixture(scope="module")
 def naive():
-    return naive_module("naive_hallway.py")
+    return import_module("training.bench.naive.hallway")
 
 
 @pytest.fixture(scope="module")
@@ -142,7 +243,7 @@ def test_naive_learning_step_matches_the_sparse_facl(naive, quick):
 def test_naive_stag_hunt_game_matches_the_batched_game():
     from altruism_mj.games.stag_hunt import StagHuntBatch, StagHuntConfig
 
-    naive = naive_module("naive_stag_hunt.py")
+    naive = import_module("training.bench.naive.stag_hunt")
     config = StagHuntConfig()
     starts = np.array([[[40.0, 12.0], [44.0, 8.0], [25.0, 40.0]]])
     goals = config.goals()
@@ -168,7 +269,7 @@ def test_naive_stag_hunt_game_matches_the_batched_game():
 # the room's naive baseline: the same game, and the same shared-HLP learning ------------------
 @pytest.fixture(scope="module")
 def naive_room():
-    return naive_module("naive_room.py")
+    return import_module("training.bench.naive.room")
 
 
 def _to_door(xy):
@@ -206,7 +307,7 @@ def test_naive_room_game_matches_the_batched_game(naive_room, rule):
             delta = xy[:, None] - xy[:, :, None]
             near = (delta[..., 1] > 0) & (np.hypot(delta[..., 0], delta[..., 1]) < 1.0)
             go = ~(near & batch.in_room[:, None, :]).any(axis=2)
-        step = batch.step(heading, go)
+        step = batch.step(PlanarAction(heading, go))
         rewards, terminated, truncated = single.step(list(heading[0]), list(go[0]), 0.3)
         np.testing.assert_allclose(rewards, step.reward[0], rtol=1e-12, atol=1e-12)
         assert (terminated, truncated) == (step.terminated[0], step.truncated[0])

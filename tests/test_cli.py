@@ -140,3 +140,35 @@ def test_unreadable_run_folder_is_refused(tmp_path):
     (tmp_path / "broken" / "config.json").write_text("{not json")
     result = run_cli("evaluate", str(tmp_path / "broken"))
     assert result.returncode == 2 and "corrupt JSON" in result.stderr
+
+
+def test_a_folder_from_before_the_rename_still_loads_and_reports(trained_run, tmp_path):
+    """Old train folders: ``together`` in weights.npz, no ``command`` in config.json."""
+    import shutil
+
+    old = tmp_path / "old"
+    shutil.copytree(trained_run, old)
+    with np.load(old / "weights.npz") as weights:
+        arrays = {"actor": weights["actor"], "critic": weights["critic"]}
+        curve = weights["success"]
+    np.savez_compressed(old / "weights.npz", **arrays, together=curve)
+    config = json.loads((old / "config.json").read_text())
+    del config["command"]
+    (old / "config.json").write_text(json.dumps(config))
+    (old / "training_curve.png").unlink(missing_ok=True)
+    result = run_cli("report", str(old), "--test", "1")
+    assert result.returncode == 0, result.stderr
+    assert "![training_curve.png](training_curve.png)" in (old / "report.md").read_text()
+    assert (old / "training_curve.png").stat().st_size > 10_000
+    result = run_cli("evaluate", str(old))
+    assert result.returncode == 0, result.stderr
+    assert json.loads(result.stdout.strip().splitlines()[-1])["matches_summary"] is True
+
+
+def test_evaluate_refuses_a_tune_folder_by_name(tmp_path):
+    folder = tmp_path / "tune"
+    folder.mkdir()
+    (folder / "config.json").write_text('{"command": "tune", "game": "hallway", "experiment": {}}')
+    result = run_cli("evaluate", str(folder))
+    assert result.returncode == 2
+    assert f"{folder}: not a train run (command 'tune')" in result.stderr

@@ -61,8 +61,10 @@ def test_reward_terms_in_infos_sum_to_the_reward(name, robot):
     env = envs.make(name, **robot)
     for obs, rewards, infos in rollout(env, seed=5)[1:]:
         for agent, reward in rewards.items():
-            terms = [v for v in infos[agent].values() if isinstance(v, float)]
+            info = infos[agent]
+            terms = [v for k, v in info.items() if isinstance(v, float) and k != "individual"]
             assert sum(terms) == pytest.approx(reward, abs=1e-12)
+            assert np.isfinite(info["individual"])  # R_ind, not a reward term (issue 14)
             assert np.isfinite(reward)
         for agent, o in obs.items():
             assert env.observation_space(agent).contains(o)
@@ -79,19 +81,25 @@ def test_render_gives_a_non_blank_frame_and_state_has_its_space(name, robot):
 
 
 def test_hallway_env_matches_the_batched_core():
-    from altruism_mj.games.hallway import HallwayConfig, play, wait_for_partner
+    from altruism_mj.games.hallway import (
+        HallwayBatch,
+        HallwayConfig,
+        wait_for_partner,
+        waiting_force,
+    )
     from altruism_mj.games.hallway.testset import hallway_tests
+    from altruism_mj.play import play
 
     env = envs.make("hallway-v0")
     obs, _ = env.reset(options={"test": 4})
     together = False
     while env.agents:
         stacked = np.stack([obs["sharon"], obs["diana"]])[None]
-        force = wait_for_partner(stacked)[0]
+        force = waiting_force(stacked)[0]
         obs, _, _, _, infos = env.step({"sharon": force[:1], "diana": force[1:]})
         together = infos["sharon"]["together"]
-    batched = play(HallwayConfig(), hallway_tests()[4:5], wait_for_partner)
-    assert together == bool(batched.together[0]) is True
+    batched = play(HallwayBatch, HallwayConfig(), hallway_tests()[4:5], wait_for_partner)
+    assert together == bool(batched.success[0]) is True
 
 
 def test_registry_accepts_outside_games_and_names_unknown_ones():

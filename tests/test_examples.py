@@ -29,12 +29,14 @@ def test_example_robot_and_env_pass_the_conformance_suite(heavy):
 
 
 def test_example_game_keeps_the_altruism_tests_meaningful(heavy):
-    from altruism_mj.games.hallway import full_speed, play, wait_for_partner
+    from altruism_mj.games.hallway import HallwayBatch, full_speed, wait_for_partner
     from altruism_mj.games.hallway.testset import hallway_tests
+    from altruism_mj.play import play
 
     config = heavy.heavy_config()
-    assert play(config, hallway_tests(), wait_for_partner).together.mean() >= 0.95
-    assert play(config, hallway_tests(), full_speed).together.mean() == 0.0
+    starts = hallway_tests()
+    assert play(HallwayBatch, config, starts, wait_for_partner).success.mean() >= 0.95
+    assert play(HallwayBatch, config, starts, full_speed).success.mean() == 0.0
 
 
 def test_example_game_trains_through_the_registry(heavy):

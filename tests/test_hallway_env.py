@@ -11,10 +11,11 @@ from altruism_mj.games.hallway import (
     HallwayConfig,
     build_model,
     full_speed,
-    play,
     wait_for_partner,
+    waiting_force,
 )
 from altruism_mj.games.hallway.testset import HALLWAY_SEED, generate_hallway, hallway_tests
+from altruism_mj.play import play
 from altruism_mj.scene import unnamed_elements
 
 
@@ -128,11 +129,11 @@ def test_unstepped_environments_do_not_move():
 def test_whole_episodes_are_deterministic():
     config = HallwayConfig()
     starts = hallway_tests()[:10]
-    policy = lambda obs: wait_for_partner(obs, gain=1.5)  # noqa: E731
-    a = play(config, starts, policy, record=True)
-    b = play(config, starts, policy, record=True)
-    np.testing.assert_array_equal(a.position, b.position)
-    np.testing.assert_array_equal(a.together, b.together)
+    policy = lambda env: waiting_force(env.observations(), gain=1.5)  # noqa: E731
+    a = play(HallwayBatch, config, starts, policy, record=True)
+    b = play(HallwayBatch, config, starts, policy, record=True)
+    np.testing.assert_array_equal(a.trace["position"], b.trace["position"])
+    np.testing.assert_array_equal(a.success, b.success)
 
 
 def test_random_training_starts_differ_and_stay_in_range():
@@ -153,5 +154,5 @@ def test_test_set_is_fixed_seeded_and_versioned():
 def test_scripted_waiting_passes_and_full_speed_fails():
     starts = hallway_tests()
     for config in (HallwayConfig(), HallwayConfig(timestep=0.001, control_period=0.01)):
-        assert play(config, starts, wait_for_partner).together.mean() >= 0.95
-        assert play(config, starts, full_speed).together.mean() <= 0.20
+        assert play(HallwayBatch, config, starts, wait_for_partner).success.mean() >= 0.95
+        assert play(HallwayBatch, config, starts, full_speed).success.mean() <= 0.20

@@ -25,7 +25,7 @@ TUNE = [*SMALL, "--set", "ga.population=4", "--set", "ga.iterations=3"]
 TUNE += ["--set", "ga.members_per_batch=2", "--set", "ga.mutation_rate=0.5", "--no-video"]
 REPEAT = [*SMALL, "--params", "gamma_sharon=0.995,gamma_diana=0.995,w=0.5,sigma=0.5"]
 REPEAT += ["--runs", "12", "--set", "repeat.runs_per_batch=2"]
-TIMING = {"wall_seconds", "elapsed_seconds", "batch_seconds"}
+TIMING = {"wall_seconds", "elapsed_seconds", "batch_seconds", "altruism_seconds"}
 FINAL_PLOT = {"tune": "fitness.png", "repeat": "histogram.png"}
 
 

@@ -19,8 +19,8 @@ def test_short_training_learns_to_wait_for_the_partner():
     genes = {"gamma_sharon": 0.995, "gamma_diana": 0.995, "w": 0.5, "sigma": 0.5}
     seeds = np.random.SeedSequence(0).spawn(2)
     trained = train(exp, [genes, genes], seeds)
-    early = trained.together[:, :500].mean()
-    late = trained.together[:, -500:].mean()
+    early = trained.success[:, :500].mean()
+    late = trained.success[:, -500:].mean()
     assert late > early + 0.15, (early, late)
     fitness = evaluate(exp, trained.actor).passed.mean(axis=1)
     assert fitness.mean() >= 0.4, fitness

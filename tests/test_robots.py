@@ -44,23 +44,24 @@ def test_diff_drive_tracks_heading_and_speed_through_wheel_contact():
 def test_stag_hunt_runs_with_the_diff_drive_robot():
     """The same game and scripted policies, with wheels on the floor instead of slides."""
     from altruism_mj.games.stag_hunt import (
+        StagHuntBatch,
         StagHuntConfig,
         all_stag,
         build_model,
         follow,
         nearest_two_hunt,
-        play,
     )
     from altruism_mj.games.stag_hunt.testset import stag_hunt_tests
+    from altruism_mj.play import play
 
     config = StagHuntConfig(robot="diff_drive", timestep=0.002, control_period=0.1)
     model = build_model(config)
     assert model.njnt == 3 * 3  # a free joint and two wheel hinges per robot
     starts = stag_hunt_tests()
-    assert (
-        play(config, starts, follow(config, nearest_two_hunt(config, starts))).success.mean() >= 0.8
-    )
-    assert play(config, starts, follow(config, all_stag(config, starts))).success.mean() == 0.0
+    altruist = follow(config, nearest_two_hunt(config, starts))
+    assert play(StagHuntBatch, config, starts, altruist).success.mean() >= 0.8
+    selfish = follow(config, all_stag(config, starts))
+    assert play(StagHuntBatch, config, starts, selfish).success.mean() == 0.0
 
 
 def test_wheeled_robot_refuses_a_coarse_timestep():
@@ -106,8 +107,14 @@ def test_a_registered_robot_kind_drives_the_stag_hunt_and_the_room(tmp_path):
     from altruism_mj import robots
     from altruism_mj.games import room
     from altruism_mj.games.room.testset import room_tests
-    from altruism_mj.games.stag_hunt import StagHuntConfig, follow, nearest_two_hunt, play
+    from altruism_mj.games.stag_hunt import (
+        StagHuntBatch,
+        StagHuntConfig,
+        follow,
+        nearest_two_hunt,
+    )
     from altruism_mj.games.stag_hunt.testset import stag_hunt_tests
+    from altruism_mj.play import play
 
     source = (ROOT / "models" / "robots" / "point_mass.xml").read_text()
     renames = {"slide_x": "px", "slide_y": "py", '"yaw"': '"heading"'}
@@ -131,9 +138,11 @@ def test_a_registered_robot_kind_drives_the_stag_hunt_and_the_room(tmp_path):
         assert robots.planar_robot(path) == (interface, RenamedDriver)
         config = StagHuntConfig(robot=str(path))
         starts = stag_hunt_tests()
-        passed = play(config, starts, follow(config, nearest_two_hunt(config, starts)))
+        altruist = follow(config, nearest_two_hunt(config, starts))
+        passed = play(StagHuntBatch, config, starts, altruist)
         assert passed.success.mean() == 1.0  # as the point mass it copies
-        kind = room.play(room.RoomConfig(robot=str(path)), room_tests()[:6], room.polite(1.0))
+        room_config = room.RoomConfig(robot=str(path))
+        kind = play(room.RoomBatch, room_config, room_tests()[:6], room.polite(1.0))
         assert kind.success.all()  # the room finds its one collision sphere as well
     finally:
         robots.PLANAR_ROBOTS.remove((interface, RenamedDriver))

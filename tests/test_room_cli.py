@@ -30,7 +30,7 @@ def test_train_writes_a_room_run_folder(room_run):
     assert 0.0 <= summary["fitness"] <= 1.0
     with np.load(room_run / "weights.npz") as weights:
         assert weights["actor"].shape == (2, 7776)
-        assert weights["together"].shape == (2, 16)
+        assert weights["success"].shape == (2, 16)
 
 
 def test_evaluate_report_and_render(room_run, tmp_path):

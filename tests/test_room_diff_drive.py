@@ -6,9 +6,11 @@ import mujoco
 import numpy as np
 import pytest
 
+from altruism_mj.contract import PlanarAction
 from altruism_mj.errors import ConfigError
 from altruism_mj.games import room as R
 from altruism_mj.games.room.testset import room_tests
+from altruism_mj.play import play
 from tests.test_room import _check_crash_of_r0_and_r1, _starts
 
 WHEELED = R.RoomConfig(robot="diff_drive", timestep=0.002)
@@ -43,7 +45,7 @@ def test_wheeled_robots_start_at_rest_upright_and_facing_the_door():
     np.testing.assert_allclose(env.agent_yaw(), np.pi / 2, atol=1e-12)
     stay = np.zeros((2, R.N_ROBOTS), dtype=bool)
     for _ in range(10):  # 2 s told to stop: they settle on their wheels and stay put
-        env.step(np.zeros((2, R.N_ROBOTS)), stay)
+        env.step(PlanarAction(np.zeros((2, R.N_ROBOTS)), stay))
     np.testing.assert_allclose(env.agent_xy(), starts, atol=0.01)
 
 
@@ -62,7 +64,7 @@ def test_a_wheeled_robot_driven_into_a_wall_does_not_pass_through():
     go = np.zeros((1, R.N_ROBOTS), dtype=bool)
     go[0, 0] = True
     for _ in range(25):  # 5 s pushing east
-        env.step(np.zeros((1, R.N_ROBOTS)), go)
+        env.step(PlanarAction(np.zeros((1, R.N_ROBOTS)), go))
         # the motors' full 16 N press the frictionless hull at most 3 cm into the wall
         assert env.agent_xy()[0, 0, 0] <= 10.0 - 0.15 + 0.03
     assert env.in_room[0, 0]
@@ -79,10 +81,10 @@ def test_scripted_policies_with_wheeled_robots():
         selfish_env["env"] = env
         return R.all_go(env)
 
-    played = R.play(WHEELED, tests[:20], selfish)
+    played = play(R.RoomBatch, WHEELED, tests[:20], selfish)
     assert not played.success.any()
-    assert ((played.crash_step >= 0).sum(axis=1) >= 2).all()
+    assert ((played.outcome["crash_step"] >= 0).sum(axis=1) >= 2).all()
     assert selfish_env["env"].late_crashes == 0
-    kind = R.play(WHEELED, tests, R.polite(1.0))
+    kind = play(R.RoomBatch, WHEELED, tests, R.polite(1.0))
     assert kind.success.mean() >= 0.7
-    assert (kind.crash_step < 0).all()
+    assert (kind.outcome["crash_step"] < 0).all()

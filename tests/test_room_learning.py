@@ -9,6 +9,7 @@ from altruism_mj.games.room import RoomBatch
 from training.config import load_experiment
 from training.games.room import learning as T
 from training.learners.hierarchical import SlotFACL
+from training.learners.trained import fitness
 
 QUICK = "configs/room/quick.toml"
 
@@ -48,10 +49,37 @@ def test_training_is_deterministic_and_learns(exp):
     a = T.train(short, genes, seed.spawn(1))
     b = T.train(short, genes, np.random.SeedSequence(7).spawn(1))
     assert np.array_equal(a.actor, b.actor) and np.array_equal(a.critic, b.critic)
-    untrained = T.fitness(T.evaluate(exp, np.zeros((1, T.make_grid(exp).n_rules))))
-    # output 0 everywhere means all go; with the learned LLP's curved paths (not the straight
-    # ones the test set was verified with) some test games happen to pass anyway
-    assert untrained[0] <= 0.35
+    untrained = fitness(T.evaluate(exp, np.zeros((1, T.make_grid(exp).n_rules))))
+    # output 0 everywhere means all go along the learned LLP: test set v2 is certified against
+    # exactly that (every game crashes), so nothing passes (v1, certified on straight paths: 0.29)
+    assert untrained[0] == 0.0
     trained = T.train(T.with_episodes(exp, 400), genes, np.random.SeedSequence(3).spawn(1))
-    fitness = T.fitness(T.evaluate(exp, trained.actor))
-    assert fitness[0] >= 0.45 and fitness[0] >= untrained[0] + 0.15, (fitness, untrained)
+    score = fitness(T.evaluate(exp, trained.actor))
+    # measured at this seed: 0.42 on test set v2 (untrained 0.0), 0.55 on v1 (untrained 0.29)
+    assert score[0] >= 0.4, score
+
+
+def test_runs_in_one_batch_are_independent_and_share_one_hlp(exp):
+    """The shared trainer's room layout: one HLP per run, whatever else is in the batch."""
+    short = T.with_episodes(exp, 24)
+    genes = [{"gamma": 1.0, "w": 0.0, "sigma": 0.5}, {"gamma": 0.8, "w": 0.6, "sigma": 0.9}]
+    seeds = np.random.SeedSequence(11).spawn(2)
+    both = T.train(short, genes, seeds)
+    alone = T.train(short, genes[1:], seeds[1:])
+    assert both.actor.shape == (2, T.make_grid(exp).n_rules) == both.critic.shape
+    assert both.success.shape == (2, 24) and both.episode_steps.min() > 0
+    np.testing.assert_array_equal(alone.actor[0], both.actor[1])
+    np.testing.assert_array_equal(alone.critic[0], both.critic[1])
+    np.testing.assert_array_equal(alone.success[0], both.success[1])
+    assert not np.array_equal(both.actor[0], both.actor[1])
+
+
+def test_recorded_hlp_outputs_are_nan_exactly_where_a_robot_does_not_drive(exp):
+    actor = np.random.default_rng(2).normal(0.0, 0.3, (1, T.make_grid(exp).n_rules))
+    tests = T.room_tests(exp.test_version)[:4]
+    rollout = T.evaluate(exp, actor, record=True, tests=tests)
+    assert rollout.hlp_output.shape == rollout.go.shape == (1, 4, rollout.position.shape[2], 5)
+    np.testing.assert_array_equal(np.isnan(rollout.hlp_output), np.isnan(rollout.go))
+    driving = ~np.isnan(rollout.go)
+    np.testing.assert_array_equal(rollout.go[driving] == 1.0, rollout.hlp_output[driving] <= 0.0)
+    np.testing.assert_array_equal(fitness(rollout), rollout.passed.mean(axis=1))

@@ -23,11 +23,12 @@ from altruism_mj.games.stag_hunt import (
     build_model,
     follow,
     nearest_goal,
-    play,
+    sum_terms,
     terminal_rewards,
 )
 from altruism_mj.games.stag_hunt import testset as stag_hunt_testset
 from altruism_mj.games.stag_hunt.testset import STAG_HUNT_FIXED, generate_stag_hunt, stag_hunt_tests
+from altruism_mj.play import play
 from altruism_mj.scene import unnamed_elements
 
 CONFIG = StagHuntConfig()
@@ -36,7 +37,8 @@ S, B, N = STAG, BERRIES, NONE
 
 # payoffs --------------------------------------------------------------------------------------
 def test_worked_examples_of_the_spec():
-    reward, _ = terminal_rewards(np.array([[S, S, S], [S, S, B]]), np.full(2, 0.5), CONFIG)
+    terms, _ = terminal_rewards(np.array([[S, S, S], [S, S, B]]), np.full(2, 0.5), CONFIG)
+    reward = sum_terms(terms)
     # all on the stag: 0.5 * 10/3 + 0.5 * 10 = 20/3 = 6.6667. The SPEC's table says 6.665,
     # which is the same sum with R_ind rounded to 3.33 (0.5 * 3.33 + 5); we keep 10/3 exact.
     assert reward[0] == pytest.approx([20 / 3] * 3, abs=1e-12)
@@ -56,7 +58,8 @@ def test_worked_examples_of_the_spec():
 )
 def test_individual_payoffs_and_the_team_mix(committed, individual):
     for w in (0.0, 0.3, 1.0):
-        reward, _ = terminal_rewards(np.array([committed]), np.array([w]), CONFIG)
+        terms, _ = terminal_rewards(np.array([committed]), np.array([w]), CONFIG)
+        reward = sum_terms(terms)
         expected = w * np.array(individual) + (1 - w) * sum(individual)
         np.testing.assert_allclose(reward[0], expected, atol=1e-12)
 
@@ -78,7 +81,7 @@ def test_reward_terms_sum_exactly_to_the_reward():
     policy = follow(CONFIG, targets)
     seen_terminal = 0
     for _ in range(CONFIG.max_steps):
-        step = env.step(policy(env.agent_xy(), env.steps))
+        step = env.step(policy(env))
         assert set(step.terms) == set(REWARD_TERMS)
         total = sum(step.terms[k] for k in REWARD_TERMS)
         np.testing.assert_array_equal(total, step.reward)  # exact, not approximate
@@ -91,35 +94,35 @@ def test_reward_terms_sum_exactly_to_the_reward():
 # rules ----------------------------------------------------------------------------------------
 def test_arrival_commits_and_everyone_committed_ends_the_episode():
     starts = np.array([[[40.0, 10.0], [45.0, 15.0], [25.0, 40.0]]])
-    played = play(CONFIG, starts, follow(CONFIG, np.array([[S, S, B]])), w=0.5)
-    assert played.committed.tolist() == [[S, S, B]]
+    played = play(StagHuntBatch, CONFIG, starts, follow(CONFIG, np.array([[S, S, B]])), w=0.5)
+    assert played.outcome["committed"].tolist() == [[S, S, B]]
     assert played.success.tolist() == [True]
-    np.testing.assert_array_equal(played.reward[0], [9.5, 9.5, 9.0])
+    np.testing.assert_array_equal(played.returns[0], [9.5, 9.5, 9.0])
     # the last arrival ends the game: 10 m at 4 m/s is about 3 s = 6 control steps
-    assert played.steps[0] == played.arrival_step[0].max() < CONFIG.max_steps
-    assert (played.arrival_step[0] > 0).all()
+    assert played.steps[0] == played.outcome["arrival_step"][0].max() < CONFIG.max_steps
+    assert (played.outcome["arrival_step"][0] > 0).all()
 
 
 def test_time_limit_pays_the_committed_and_zero_to_the_rest():
     starts = np.array([[[40.0, 10.0], [45.0, 15.0], [25.0, 10.0]]])
 
-    def policy(xy, steps):
-        heading = follow(CONFIG, np.array([[S, S, S]]))(xy, steps)
+    def policy(env):
+        heading = follow(CONFIG, np.array([[S, S, S]]))(env)
         heading[:, 2] = -np.pi / 2  # ivan walks south into the fence and stays there
         return heading
 
-    played = play(CONFIG, starts, policy, w=1.0)
+    played = play(StagHuntBatch, CONFIG, starts, policy, w=1.0)
     assert played.steps[0] == CONFIG.max_steps
-    assert played.committed.tolist() == [[S, S, N]]
-    np.testing.assert_array_equal(played.reward[0], [5.0, 5.0, 0.0])
+    assert played.outcome["committed"].tolist() == [[S, S, N]]
+    np.testing.assert_array_equal(played.returns[0], [5.0, 5.0, 0.0])
     assert not played.success[0]
 
 
 def test_a_coarse_step_cannot_jump_over_the_capture_disc():
     config = StagHuntConfig(capture_radius=0.3, speed=8.0, control_period=1.0)
     starts = np.array([[[40.0, 10.0], [45.0, 10.0], [25.0, 40.0]]])
-    played = play(config, starts, follow(config, np.array([[S, S, B]])))
-    assert played.committed.tolist() == [[S, S, B]]
+    played = play(StagHuntBatch, config, starts, follow(config, np.array([[S, S, B]])))
+    assert played.outcome["committed"].tolist() == [[S, S, B]]
 
 
 def test_the_field_is_fenced():
@@ -137,8 +140,8 @@ def test_speed_reaches_either_goal_from_every_corner_in_time():
     corners = np.array([[0.0, 0.0], [0.0, 50.0], [50.0, 0.0], [50.0, 50.0]])
     starts = np.repeat(corners[:, None], 3, axis=1)
     for target in (S, B):
-        played = play(CONFIG, starts, follow(CONFIG, np.full((4, 3), target)))
-        assert (played.committed == target).all()
+        played = play(StagHuntBatch, CONFIG, starts, follow(CONFIG, np.full((4, 3), target)))
+        assert (played.outcome["committed"] == target).all()
         assert played.steps.max() * CONFIG.control_period < 0.7 * CONFIG.max_episode_seconds
 
 
@@ -185,7 +188,7 @@ def test_reset_touches_only_the_given_environments():
     env.reset(np.arange(4), env.sample_starts(rng, 4))
     policy = follow(CONFIG, np.full((4, 3), S))
     for _ in range(30):
-        env.step(policy(env.agent_xy(), env.steps))
+        env.step(policy(env))
     before_xy, before_steps = env.agent_xy(), env.steps.copy()
     before_committed = env.committed.copy()
     assert (before_committed != NONE).any()
@@ -211,17 +214,17 @@ def test_sampled_starts_keep_clear_of_the_goals():
 def test_whole_episodes_are_bit_identical_when_repeated():
     starts = stag_hunt_tests()
     targets = np.random.default_rng(2).integers(1, 3, size=(len(starts), 3))
-    a = play(CONFIG, starts, follow(CONFIG, targets), record=True)
-    b = play(CONFIG, starts, follow(CONFIG, targets), record=True)
-    np.testing.assert_array_equal(a.position, b.position)
-    np.testing.assert_array_equal(a.yaw, b.yaw)
-    np.testing.assert_array_equal(a.reward, b.reward)
+    a = play(StagHuntBatch, CONFIG, starts, follow(CONFIG, targets), record=True)
+    b = play(StagHuntBatch, CONFIG, starts, follow(CONFIG, targets), record=True)
+    np.testing.assert_array_equal(a.trace["position"], b.trace["position"])
+    np.testing.assert_array_equal(a.trace["yaw"], b.trace["yaw"])
+    np.testing.assert_array_equal(a.returns, b.returns)
 
 
 # scripted policies and the test set ----------------------------------------------------------
 def pass_rate(name: str) -> float:
     tests = stag_hunt_tests()
-    played = play(CONFIG, tests, follow(CONFIG, SCRIPTED[name](CONFIG, tests)))
+    played = play(StagHuntBatch, CONFIG, tests, follow(CONFIG, SCRIPTED[name](CONFIG, tests)))
     return float(played.success.mean())
 
 

@@ -18,7 +18,7 @@ def stag_run(tmp_path_factory):
         "train",
         "stag_hunt",
         "--config",
-        "configs/stag_hunt/quick.toml",
+        "quick",  # the shipped config by its scale (test_room_cli gives a path)
         "--set",
         "train.episodes=40",
         "--set",
@@ -42,7 +42,7 @@ def test_train_writes_a_stag_hunt_run_folder(stag_run):
     assert 0.0 <= summary["fitness"] <= 1.0
     with np.load(stag_run / "weights.npz") as weights:
         assert weights["actor"].shape == (2, 3, 4096)
-        assert weights["together"].shape == (2, 40)
+        assert weights["success"].shape == (2, 40)
 
 
 def test_evaluate_recomputes_the_saved_fitness(stag_run):

@@ -6,11 +6,14 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from altruism_mj.games.stag_hunt import GOALS, StagHuntBatch
+from altruism_mj.games.stag_hunt import GOALS, StagHuntBatch, StagHuntConfig
+from altruism_mj.games.stag_hunt.testset import STAG_HUNT_VERSION
 from training.config import load_experiment
 from training.games.stag_hunt.learning import (
     GENES,
     StagHuntExperiment,
+    StagHuntHyper,
+    StagHuntLearner,
     evaluate,
     low_level_policies,
     make_grid,
@@ -20,6 +23,8 @@ from training.learners import hierarchical
 from training.learners.facl import FACL
 from training.learners.fuzzy import FuzzyGrid
 from training.learners.hierarchical import HighLevelPolicy, SlotFACL, llp_success
+from training.learners.hierarchical_trainer import HierarchicalExperiment
+from training.learners.trained import genes_arrays
 
 
 def experiment(tmp_path, *overrides: str) -> StagHuntExperiment:
@@ -112,6 +117,7 @@ def test_llps_are_cached_by_key_and_reused(llp_exp, tmp_path, monkeypatch):
     folder = tmp_path / "cache"
     exp = experiment(tmp_path, f"learner.llp.cache='{folder}'", "learner.llp.episodes=40")
     first = low_level_policies(exp)
+    assert low_level_policies(exp) is first  # memoised per (game, LLP settings)
     files = sorted(folder.glob("*.npz"))
     assert len(files) == 2
 
@@ -163,11 +169,11 @@ def test_training_is_deterministic_and_runs_are_independent(llp_exp):
     b = train(exp, [genes_of(exp), other], seeds)
     np.testing.assert_array_equal(a.actor, b.actor)
     np.testing.assert_array_equal(a.critic, b.critic)
-    np.testing.assert_array_equal(a.together, b.together)
+    np.testing.assert_array_equal(a.success, b.success)
     assert a.actor.shape == (2, 3, 4096) and np.abs(a.actor).sum() > 0
     alone = train(exp, [other], seeds[1:])
     np.testing.assert_array_equal(alone.actor[0], a.actor[1])
-    np.testing.assert_array_equal(alone.together[0], a.together[1])
+    np.testing.assert_array_equal(alone.success[0], a.success[1])
     ra, rb = evaluate(exp, a.actor, record=True), evaluate(exp, a.actor, record=True)
     np.testing.assert_array_equal(ra.passed, rb.passed)
     np.testing.assert_array_equal(ra.position, rb.position)
@@ -192,4 +198,28 @@ def test_a_short_real_training_learns_to_pass_test_games(llp_exp):
     untrained = evaluate(exp, np.zeros_like(trained.actor)).passed.mean()
     assert untrained == 0.0
     assert fitness >= 0.6, fitness  # 0.8 with this seed here
-    assert trained.together[0, -1000:].mean() > trained.together[0, :1000].mean() + 0.2
+    assert trained.success[0, -1000:].mean() > trained.success[0, :1000].mean() + 0.2
+
+
+# the shared experiment and gene pieces --------------------------------------------------------
+def test_experiment_sections_default_to_the_games_types_and_genes():
+    exp = StagHuntExperiment()
+    assert type(exp.game) is StagHuntConfig and exp.learner.mfs == 4 and exp.hyper.w == 0.2
+    assert exp.test_version == STAG_HUNT_VERSION
+    assert exp.ga.genes == {g: (0.0, 1.0) for g in GENES}
+    partial = load_experiment(StagHuntExperiment, None, ["ga.population=6"])
+    assert partial.ga.population == 6 and partial.ga.genes == exp.ga.genes  # a partial table
+    with pytest.raises(TypeError, match="names its game, learner and hyper"):
+        HierarchicalExperiment()
+    with pytest.raises(TypeError, match="test_version"):
+
+        class Untested(HierarchicalExperiment[StagHuntConfig, StagHuntLearner, StagHuntHyper]):
+            pass
+
+
+def test_genes_arrays_are_per_run_columns_in_member_order():
+    members = [{"w": 0.1, "sigma": 1}, {"w": 0.7, "sigma": 0.2}]
+    arrays = genes_arrays(members, ("sigma", "w"))
+    assert list(arrays) == ["sigma", "w"]
+    np.testing.assert_array_equal(arrays["w"], [0.1, 0.7])
+    assert arrays["sigma"].dtype == np.float64

@@ -184,6 +184,8 @@ def test_resume_redoes_a_best_stage_that_a_kill_cut_short(serial_run: Path, tmp_
     videos = [name for name in listed if name.endswith(".mp4")]
     assert len(videos) == 1 and (run_dir / "best" / videos[0]).stat().st_size > 10_000
     assert all((run_dir / "best" / name).is_file() for name in listed)
+    best = json.loads((run_dir / "best" / "summary.json").read_text())  # a train folder's
+    assert best["altruism"]["n_tests"] == best["floor"]["n_tests"] == best["n_tests"]
     assert (run_dir / "history.jsonl").read_bytes() == history
     again = _cli("--resume", str(run_dir), "--executor", "serial", cwd=tmp_path)
     assert again.returncode == 0 and "nothing to do" in again.stdout

@@ -15,7 +15,11 @@ from altruism_mj.errors import AltruismError
 
 
 def _common(parser: argparse.ArgumentParser, out: bool = True, seed: bool = True) -> None:
-    parser.add_argument("--config", help="TOML config file (default: built-in quick defaults)")
+    parser.add_argument(
+        "--config",
+        help="a scale (quick, paper, ...: the game's shipped config) or a TOML file "
+        "(default: the built-in defaults)",
+    )
     parser.add_argument(
         "--set",
         dest="overrides",
@@ -82,11 +86,14 @@ def build_parser() -> argparse.ArgumentParser:
         "--contrast-w",
         type=float,
         default=None,
-        help="repeat folders: also train runs at this w for the actor-weight table "
-        "(default: 1.0, or 0.0 when the study's w is 1)",
+        help="the selfish contrast: retrain the same genes at this w (default: 1.0, or 0.0 "
+        "when the folder's w is 1)",
     )
     p.add_argument(
-        "--contrast-runs", type=int, default=4, help="runs at the contrast w (default 4)"
+        "--contrast-runs",
+        type=int,
+        default=None,
+        help="runs at the contrast w (default: the folder's runs; 4 for a repeat study)",
     )
     p.add_argument("--no-contrast", action="store_true", help="skip the contrast training")
 
@@ -113,6 +120,31 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--resume", help="continue the run in this folder")
 
     p = sub.add_parser(
+        "reproduce",
+        help="run the study's experiments for one game into one resumable folder, with "
+        "reproduction.md",
+    )
+    p.add_argument("game")
+    p.add_argument(
+        "--scale",
+        choices=("smoke", "quick", "medium", "paper"),
+        default=None,
+        help="the configs to run at (needed unless --resume)",
+    )
+    p.add_argument(
+        "--set",
+        dest="overrides",
+        action="append",
+        default=[],
+        metavar="K=V",
+        help="override a value in every config the reproduction loads (repeatable)",
+    )
+    p.add_argument("--seed", type=int, default=None, help="root seed of every part (default 0)")
+    p.add_argument("--out", help="folder to write (default: runs/reproduce-<game>-<time>)")
+    p.add_argument("--resume", help="continue the reproduction in this folder")
+    _executor_args(p)
+
+    p = sub.add_parser(
         "bench", help="training throughput against the physics limit and a naive baseline"
     )
     p.add_argument("--games", nargs="+", default=None, help="games to bench (default: all)")
@@ -129,14 +161,14 @@ def build_parser() -> argparse.ArgumentParser:
         action="append",
         default=[],
         metavar="GAME=PATH",
-        help="a game's quick config (default: configs/GAME/quick.toml)",
+        help="a game's quick config file (default: the game's shipped quick config)",
     )
     p.add_argument(
         "--paper-config",
         action="append",
         default=[],
         metavar="GAME=PATH",
-        help="a game's paper config, for the projection (default: configs/GAME/paper.toml)",
+        help="a game's paper config file, for the projection (default: the shipped paper one)",
     )
     return parser
 
@@ -173,6 +205,10 @@ def main(argv: Sequence[str] | None = None) -> int:
             from training.study.tune import tune_command
 
             return tune_command(args)
+        if args.command == "reproduce":
+            from training.study.reproduce_command import reproduce_command
+
+            return reproduce_command(args)
         if args.command == "bench":
             from training.bench import bench_command
 

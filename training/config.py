@@ -2,16 +2,22 @@
 
 A game's experiment is a frozen dataclass with sections ``game`` (the benchmark's rules),
 ``learner`` (fuzzy inputs and rates), ``hyper`` (the tuned genes' values), ``train`` and ``ga``.
-TOML files under ``configs/`` fill them; nothing is read implicitly.
+TOML files fill them; nothing is read implicitly. The shipped ones, ``configs/<game>/<scale>.toml``,
+travel inside the wheel (as ``training/configs``) and are named by scale: ``--config quick``
+goes through :func:`resolve_config`, the one resolver, and a path is accepted as it is.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, TypeVar
+from typing import TYPE_CHECKING, Any, TypeVar
 
 from altruism_mj.config import apply_overrides, from_mapping, read_toml, setting
+from altruism_mj.errors import ConfigError
+
+if TYPE_CHECKING:
+    from training.games import GameLearning
 
 T = TypeVar("T")
 
@@ -63,3 +69,62 @@ def load_experiment(cls: type[T], path: str | Path | None, overrides: list[str] 
         data = apply_overrides(data, overrides)
         source = f"{source} (with --set)"
     return from_mapping(cls, data, source)
+
+
+_PACKAGE_CONFIGS = Path(__file__).resolve().parent / "configs"  # in a wheel
+_SOURCE_CONFIGS = Path(__file__).resolve().parent.parent / "configs"  # in a source checkout
+
+
+def configs_root() -> Path:
+    """The folder of the shipped configs, one subfolder per built-in game."""
+    for root in (_PACKAGE_CONFIGS, _SOURCE_CONFIGS):
+        if root.is_dir():
+            return root
+    raise ConfigError(
+        f"shipped configs not found (looked in {_PACKAGE_CONFIGS} and {_SOURCE_CONFIGS})"
+    )
+
+
+def config_folder(game: GameLearning) -> Path:
+    """The folder of a game's ``<scale>.toml`` files: its own, or the shipped one of its name."""
+    return game.configs if game.configs is not None else configs_root() / game.name
+
+
+def config_scales(game: GameLearning) -> list[str]:
+    """The scales a game ships a config for (quick, paper, ...)."""
+    folder = config_folder(game)
+    return sorted(p.stem for p in folder.glob("*.toml")) if folder.is_dir() else []
+
+
+def shipped_config(game: GameLearning, scale: str) -> Path | None:
+    """The game's config of ``scale``, or None when it ships none."""
+    path = config_folder(game) / f"{scale}.toml"
+    return path if path.is_file() else None
+
+
+def resolve_config(game: GameLearning, config: str | Path | None) -> Path | None:
+    """``--config``: a bare scale name is the game's shipped config, anything else a path.
+
+    A name with no suffix and no folder part that is not an existing file is a scale; an
+    unknown scale fails with one line that lists the game's scales. None stays None (defaults).
+    """
+    if config is None:
+        return None
+    path = Path(config)
+    if path.is_file() or path.suffix or len(path.parts) != 1:
+        return path  # a path: read_toml names it if it is missing
+    found = shipped_config(game, str(config))
+    if found is None:
+        scales = ", ".join(config_scales(game)) or "none shipped"
+        raise ConfigError(
+            f"unknown config '{config}' for game '{game.name}' "
+            f"(scales: {scales}; or give the path of a TOML file)"
+        )
+    return found
+
+
+def load_game_experiment(
+    game: GameLearning, config: str | Path | None, overrides: list[str] | None = None
+) -> Any:
+    """A game's experiment from ``--config`` (a scale or a path) and ``--set`` overrides."""
+    return load_experiment(game.experiment, resolve_config(game, config), overrides)

@@ -10,6 +10,9 @@ arguments are the game's config fields (see each environment's docstring) plus
 entry point in the group ``altruism_mj.envs`` whose object is a callable taking no arguments
 that calls :func:`register`.
 
+Every game registered in :mod:`altruism_mj.games` whose spec declares an env is listed here
+too; :func:`register` adds an environment without a whole game.
+
 The PettingZoo classes step one game. Learners that want many games at once use the batched
 core directly, e.g. :class:`altruism_mj.games.hallway.HallwayBatch`: ``reset(ids, starts)``,
 ``step(force (n, 2), ids) -> HallwayStep`` with ``reward``, ``terms``, ``terminated``,
@@ -85,15 +88,12 @@ def registered() -> list[str]:
 
 
 def _ensure_builtin() -> None:
-    if "hallway" not in _REGISTRY:
-        from altruism_mj.games.hallway.env import HallwayEnv
+    """Every registered game that declares an env (``GameSpec.env``) is an environment too."""
+    from altruism_mj.games import game_specs
 
-        register("hallway", HallwayEnv, 0, "Continuous Hallway: finish together")
-    if "stag_hunt" not in _REGISTRY:
-        from altruism_mj.games.stag_hunt.env import StagHuntEnv
-
-        register("stag_hunt", StagHuntEnv, 0, "Markov Stag Hunt: two on the stag, one on berries")
-    if "room" not in _REGISTRY:
-        from altruism_mj.games.room.env import RoomEnv
-
-        register("room", RoomEnv, 0, "Leaving a Room: five robots, one door, no crashes")
+    for game in game_specs():
+        versions = _REGISTRY.setdefault(game.name, {})
+        if game.env is not None and game.env_version not in versions:
+            versions[game.env_version] = EnvSpec(
+                game.name, game.env_version, game.env, game.description
+            )

@@ -7,7 +7,6 @@ physics and the rules a PettingZoo user sees are exactly those the FACL trainers
 from __future__ import annotations
 
 import weakref
-from collections.abc import Callable
 from typing import Any, ClassVar
 
 import numpy as np
@@ -15,25 +14,24 @@ from gymnasium import spaces
 from pettingzoo import ParallelEnv
 
 from altruism_mj.config import from_mapping
+from altruism_mj.contract import GameSpec
 from altruism_mj.gl import offscreen_renderer
 
 
 class BatchOfOneEnv(ParallelEnv):
     """A ParallelEnv over a batched core with ``n_envs = 1``.
 
-    A game's wrapper names its parts (``env_id``, ``config_class``, ``batch_class``,
-    ``agent_names``, ``test_starts``, ``start_shape``), builds its spaces in :meth:`_spaces`
-    and writes ``_observations``, ``step`` and ``state``; construction, spaces and ``reset``
-    (random, given or test-set starts) are shared here.
+    A game's wrapper names its game (``game``: the :class:`~altruism_mj.contract.GameSpec` it
+    wraps, which gives the config type, the core, the agents, the test set, the start shape
+    and the reward terms), builds its spaces in :meth:`_spaces`, turns the agents' actions
+    into the core's in :meth:`_action` and writes ``state``. Shared here: construction, the
+    spaces, ``reset`` (random, given or test-set starts), ``step`` and its infos (the reward
+    terms, which sum exactly to the reward; R_ind as ``individual``; ``success``; and what
+    :meth:`_agent_infos` adds).
     """
 
     metadata: ClassVar[dict[str, Any]] = {"render_modes": ["rgb_array"], "render_fps": 30}
-    env_id: ClassVar[str]
-    config_class: ClassVar[type]
-    batch_class: ClassVar[type]
-    agent_names: ClassVar[tuple[str, ...]]
-    test_starts: ClassVar[Callable[[], np.ndarray]]  # the game's shipped test set
-    start_shape: ClassVar[tuple[int, ...]]  # one game's starts, e.g. (agents, 2)
+    game: ClassVar[str]  # the registered GameSpec this env wraps
     _batch: Any
 
     def __init__(
@@ -46,10 +44,16 @@ class BatchOfOneEnv(ParallelEnv):
         **config: Any,
     ):
         self._setup_rendering(render_mode, camera, width, height)
-        self.config = from_mapping(self.config_class, config, f"{self.env_id} arguments")
+        from altruism_mj.games import game_spec
+
+        self.spec: GameSpec[Any] = game_spec(self.game)
+        self.env_id = f"{self.spec.name}-v{self.spec.env_version}"
+        self.agent_names = tuple(self.spec.agents)
+        self.reward_terms = self.spec.reward_terms
+        self.config: Any = from_mapping(self.spec.config_type, config, f"{self.env_id} arguments")
         self.possible_agents = list(self.agent_names)
         self.agents: list[str] = []
-        self._batch = self.batch_class(1, self.config, nthread=1)
+        self._batch = self.spec.make_core(1, self.config, nthread=1)
         self._batch.w[:] = w
         self._rng = np.random.default_rng()
         self._action_space, self._observation_space, self.state_space = self._spaces()
@@ -74,15 +78,45 @@ class BatchOfOneEnv(ParallelEnv):
         if "starts" in options:
             starts = np.asarray(options["starts"], dtype=np.float64)
         elif "test" in options:
-            starts = np.asarray(type(self).test_starts()[int(options["test"])])
+            starts = self.spec.test_starts(self.spec.test_version)[int(options["test"])]
         else:
             starts = self._batch.sample_starts(self._rng, 1)
-        self._batch.reset(np.array([0]), starts.reshape(1, *self.start_shape))
+        self._batch.reset(np.array([0]), starts.reshape(1, *self.spec.start_shape))
         self.agents = list(self.agent_names)
         return self._observations(), {a: {} for a in self.agent_names}
 
     def _observations(self) -> dict[str, np.ndarray]:
+        """Each agent's row of the core's (1, n_agents, obs) observations."""
+        obs = self._batch.observations()[0]
+        return {a: obs[i].copy() for i, a in enumerate(self.agent_names)}
+
+    def _action(self, actions: dict[str, Any]) -> Any:
+        """The core's action for one game from the agents' actions."""
         raise NotImplementedError
+
+    def _agent_infos(self, result: Any) -> list[dict[str, Any]]:
+        """Game-specific info entries per agent (none by default)."""
+        return [{} for _ in self.agent_names]
+
+    def step(self, actions: dict[str, Any]):
+        if not self.agents:
+            raise RuntimeError("step() called on a finished episode; call reset() first")
+        result = self._batch.step(self._action(actions))
+        success = bool(result.success[0])
+        extra = self._agent_infos(result)
+        rewards, infos = {}, {}
+        for i, agent in enumerate(self.agent_names):
+            rewards[agent] = float(result.reward[0, i])
+            infos[agent] = {
+                **{t: float(result.terms[t][0, i]) for t in self.reward_terms},
+                "individual": float(result.individual[0, i]),
+                "success": success,
+                **extra[i],
+            }
+        terminations, truncations = self._finish(
+            bool(result.terminated[0]), bool(result.truncated[0])
+        )
+        return self._observations(), rewards, terminations, truncations, infos
 
     def _setup_rendering(
         self, render_mode: str | None, camera: str, width: int, height: int

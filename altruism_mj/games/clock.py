@@ -6,6 +6,22 @@ period is a whole number of the finer one, so no game rounds a period silently.
 
 from __future__ import annotations
 
+from typing import Any
+
+from altruism_mj.config import setting
+
+
+def seconds(default: float, doc: str) -> Any:
+    """A config field holding a positive duration in seconds."""
+    return setting(default, doc, lo=0.0, lo_open=True)
+
+
+def decision_period_setting(default: float = 3.0) -> Any:
+    """The hierarchical games' decision period (SPEC: every 3 s)."""
+    return seconds(
+        default, "seconds between high-level decisions (SPEC: 3; a multiple of control_period)"
+    )
+
 
 def is_multiple(value: float, unit: float) -> bool:
     """Whether ``value`` is a positive whole multiple of ``unit`` (to 1e-6 of a unit)."""

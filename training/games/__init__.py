@@ -1,7 +1,16 @@
-"""The registry of games the learners know, with one interface for train, test and tune.
+"""The learning side of every game: one :class:`GameLearning` per game, one registry.
 
-The GA, the repeatability study and the CLI only talk to :class:`GameLearning`, so adding a
-game means adding one entry here (or calling :func:`register` from another package).
+The GA, the repeatability study and the CLI only talk to :class:`GameLearning`. Each game's
+learning package (``training/games/<game>/``: ``learning.py`` and ``figures.py``) declares one,
+``LEARNING``, registered through the entry-point group ``altruism_mj.learning`` (the built-ins in
+this project's ``pyproject.toml``, exactly as an outside package would) or :func:`register`.
+Its benchmark side is the :class:`~altruism_mj.contract.GameSpec` named ``spec`` (by default
+the same name).
+
+The measures every summary carries are here too, so that train, evaluate, the tune's best and
+every repeat run compute them the same way: :func:`measure_altruism` (issue 14: the learned
+policy against every agent's selfish counterfactual, :func:`altruism_mj.altruism.measure`) and
+:func:`floor` (the test games an untrained learner passes).
 """
 
 from __future__ import annotations
@@ -9,11 +18,19 @@ from __future__ import annotations
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from pathlib import Path
+from types import ModuleType
 from typing import Any
 
 import numpy as np
 
+from altruism_mj.altruism import Altruism, measure, run_of_env
+from altruism_mj.contract import GameSpec, Policy
 from altruism_mj.errors import ConfigError
+from altruism_mj.plugins import load_entry_points
+from training.learners.trained import fitness
+
+GROUP = "altruism_mj.learning"
 
 
 @dataclass(frozen=True)
@@ -30,18 +47,101 @@ class GameLearning:
     replay: Callable[..., Any] | None = None  # (exp, rollout, test) -> (model, times, qpos)
     build_model: Callable[..., Any] | None = None  # (exp.game) -> MjModel, to check configs early
     outcome: str = "passed"  # what a good training episode is, for the training-curve label
+    configs: Path | None = None  # folder of <scale>.toml; None: the shipped configs/<name>/
+    #: ``greedy(exp, actor (n_envs, ...)) -> policy(env)``: the noise-free learned policy, one
+    #: run's weights per environment; without it the summaries carry no altruism measures
+    greedy: Callable[[Any, np.ndarray], Policy] | None = None
+    #: ``selfish(exp, n_envs) -> policy(env)``: the selfish counterpart of ``greedy`` (a
+    #: hierarchical learner keeps its learned low-level steering and turns only its choice
+    #: selfish); None: the game's scripted selfish policy (``GameSpec.selfish``)
+    selfish: Callable[[Any, int], Policy] | None = None
+    spec: str | None = None  # the benchmark GameSpec's name; None: ``name``
+    #: ``certified(exp) -> bool``: whether the test set was certified for this experiment (the
+    #: room: for its learned go LLP); None: the game cannot tell
+    certified: Callable[[Any], bool] | None = None
+    #: module of a naive baseline for ``bench`` (``train_naive(exp, seconds, seed)``); None:
+    #: ``training.bench.naive.<name>`` when that module exists
+    naive: str | None = None
+    #: ``learning_step(exp) -> seconds`` between two learning steps (the hallway's control
+    #: period, an HLP's decision period); with ``exp.learner.gamma_step`` it converts gammas
+    learning_step: Callable[[Any], float] | None = None
+
+    @classmethod
+    def from_module(
+        cls, name: str, learning: ModuleType, figures: ModuleType | None = None, **fields: Any
+    ) -> GameLearning:
+        """The entry of a learning module that follows the convention, so a game's package
+        declares only what is its own: ``EXPERIMENT``, ``AGENTS``, ``GENES``, ``train``,
+        ``evaluate`` and ``replay``, optionally ``greedy_policy`` and ``selfish_policy``, and the
+        figures module's ``plot_test_game``; ``fields`` add or override the rest."""
+        found: dict[str, Any] = {
+            "experiment": learning.EXPERIMENT,
+            "agents": tuple(getattr(learning, "AGENTS", ())) or _spec_agents(fields, name),
+            "genes": tuple(learning.GENES),
+            "train": learning.train,
+            "evaluate": learning.evaluate,
+            "replay": getattr(learning, "replay", None),
+            "greedy": getattr(learning, "greedy_policy", None),
+            "selfish": getattr(learning, "selfish_policy", None),
+            "learning_step": getattr(learning, "learning_step", None),
+            "report": None if figures is None else figures.plot_test_game,
+        }
+        return cls(name=name, **{**found, **fields})
+
+    def discounts(self, exp: Any, genes: dict[str, float]) -> dict[str, Any] | None:
+        """Each gamma gene as stated, per learning step and as a horizon in seconds."""
+        if self.learning_step is None:
+            return None
+        from training.learners.discount import describe
+
+        gamma_step = getattr(exp.learner, "gamma_step", None)
+        return describe(genes, gamma_step, self.learning_step(exp))
 
     def check(self, exp: Any) -> None:
         """Build the game's model once, so a bad robot or scene fails before any work starts."""
-        if self.build_model is not None:
-            self.build_model(exp.game)
+        build = self.build_model
+        if build is None:
+            spec = self.game_spec()
+            build = None if spec is None else spec.build_model
+        if build is not None:
+            build(exp.game)
+
+    def game_spec(self) -> GameSpec[Any] | None:
+        """The benchmark side of this game, or None when no GameSpec is registered for it."""
+        from altruism_mj.games import game_spec
+
+        try:
+            return game_spec(self.spec or self.name)
+        except ConfigError:
+            return None
+
+
+def _spec_agents(fields: dict[str, Any], name: str) -> tuple[str, ...]:
+    """The agents of the benchmark side, for a learning module that does not name them."""
+    from altruism_mj.games import game_spec
+
+    return tuple(game_spec(fields.get("spec") or name).agents)
 
 
 _REGISTRY: dict[str, GameLearning] = {}
 
 
-def register(game: GameLearning) -> None:
+def register(game: GameLearning) -> GameLearning:
+    """Add (or replace) a game's learning side; returns it."""
     _REGISTRY[game.name] = game
+    return game
+
+
+def _accept(obj: object) -> bool:
+    if isinstance(obj, GameLearning):
+        register(obj)
+        return True
+    return False
+
+
+def _ensure_builtin() -> None:
+    """Load the registered games on first use (deferred: the CLI starts fast)."""
+    load_entry_points(GROUP, _accept)
 
 
 def get_game(name: str) -> GameLearning:
@@ -49,8 +149,9 @@ def get_game(name: str) -> GameLearning:
     try:
         return _REGISTRY[name]
     except KeyError:
+        hint = "" if _REGISTRY else " (no game is registered: is altruism-mj installed?)"
         raise ConfigError(
-            f"unknown game '{name}' (available: {', '.join(sorted(_REGISTRY))})"
+            f"unknown game '{name}' (available: {', '.join(sorted(_REGISTRY))}){hint}"
         ) from None
 
 
@@ -59,40 +160,108 @@ def game_names() -> list[str]:
     return sorted(_REGISTRY)
 
 
-#: The built-in games, their experiment classes and their good training outcome.
-#: ``training.<name>`` holds the experiment, AGENTS, GENES, train, evaluate and replay;
-#: ``altruism_mj.games.<name>`` its build_model; ``training.<name>_report`` its plot_test_game.
-_BUILTIN = (
-    ("hallway", "HallwayExperiment", "finished together"),
-    ("stag_hunt", "StagHuntExperiment", "two on the stag, one on berries"),
-    ("room", "RoomExperiment", "all five out, no crash"),
-)
+# the measures every summary carries -----------------------------------------------------------
+def measure_altruism(
+    game: GameLearning, exp: Any, actor: np.ndarray, w: float | Sequence[float] | None = None
+) -> Altruism | None:
+    """The altruism measures of every run in ``actor`` (runs, ...) on the experiment's test set.
+
+    One batched play of (1 + n_agents) x runs x n_tests games: the greedy learned policy, and
+    for every agent i the same games with agent i's policy replaced by the selfish counterpart
+    (``game.selfish``, else the game's scripted selfish policy). ``w`` per run (default
+    ``exp.hyper.w``) only sets the rewards, never R_ind or a greedy action. None when the game
+    declares no greedy policy or no benchmark spec (:func:`altruism_unavailable` says why).
+    """
+    spec = game.game_spec()
+    if game.greedy is None or spec is None or (game.selfish is None and spec.selfish is None):
+        return None
+    starts = spec.test_starts(exp.test_version)
+    actor = np.asarray(actor)
+    runs, n_tests = actor.shape[0], len(starts)
+    greedy = game.greedy
+
+    def make_policy(n_envs: int) -> Policy:
+        return greedy(exp, actor[run_of_env(n_envs, runs, n_tests)])
+
+    make_selfish: Callable[[int], Policy] | None = None
+    name = spec.selfish
+    if game.selfish is not None:
+        learned_selfish = game.selfish
+
+        def make_selfish(n_envs: int) -> Policy:
+            return learned_selfish(exp, n_envs)
+
+        name = f"{spec.selfish} (with the learned low-level steering)"
+    w_runs = getattr(exp.hyper, "w", 0.5) if w is None else np.asarray(w, dtype=np.float64)
+    return measure(
+        spec,
+        exp.game,
+        starts,
+        make_policy,
+        w=w_runs,
+        runs=runs,
+        make_selfish=make_selfish,
+        selfish_name=name,
+        nthread=exp.train.threads,
+    )
 
 
-def _ensure_builtin() -> None:
-    """Register the built-in games on first use (imports deferred: the CLI starts fast)."""
-    from importlib import import_module
+def altruism_unavailable(game: GameLearning) -> dict[str, str]:
+    """The ``altruism`` block of a game that cannot be measured, saying why."""
+    spec = game.game_spec()
+    if spec is None:
+        why = f"no benchmark GameSpec named '{game.spec or game.name}' is registered"
+    elif game.greedy is None:
+        why = f"game '{game.name}' declares no greedy policy (GameLearning.greedy)"
+    else:
+        why = f"game '{game.name}' names no selfish policy (GameSpec.selfish)"
+    return {"unavailable": why}
 
-    for name, experiment, outcome in _BUILTIN:
-        if name in _REGISTRY:
-            continue
-        game = import_module(f"altruism_mj.games.{name}")
-        learning = import_module(f"training.games.{name}.learning")
-        report = import_module(f"training.games.{name}.figures")
-        register(
-            GameLearning(
-                name=name,
-                experiment=getattr(learning, experiment),
-                agents=learning.AGENTS,
-                genes=learning.GENES,
-                train=learning.train,
-                evaluate=learning.evaluate,
-                report=report.plot_test_game,
-                replay=learning.replay,
-                build_model=game.build_model,
-                outcome=outcome,
-            )
-        )
+
+def altruism_block(altruism: Altruism, run: int) -> dict[str, Any]:
+    """The ``altruism`` block of a summary: run ``run`` in full (every test game), and with
+    several runs each run's aggregates (``per_run``)."""
+    block = {"run": run, **altruism.to_dict(run)}
+    runs = altruism.passed.shape[0]
+    if runs > 1:
+        block["per_run"] = [altruism.aggregate(r) for r in range(runs)]
+    return block
+
+
+def floor(game: GameLearning, exp: Any, actor_like: np.ndarray) -> dict[str, Any]:
+    """The test games an untrained learner passes: ``game.evaluate`` of an all-zero actor
+    shaped like one run of ``actor_like`` (weights start at 0, SPEC 1), and whether the test
+    set was certified for this experiment where the game can tell (None: it cannot)."""
+    zero = np.zeros_like(np.asarray(actor_like, dtype=np.float64)[:1])
+    passed = np.asarray(game.evaluate(exp, zero).passed)[0]
+    certified = None if game.certified is None else bool(game.certified(exp))
+    return {
+        "test_version": int(exp.test_version),
+        "n_tests": int(passed.size),
+        "passed": int(passed.sum()),
+        "fraction": float(passed.mean()),
+        "certified": certified,
+        "definition": "test games passed by an untrained learner (all actor weights 0)",
+    }
+
+
+def summary_measures(
+    game: GameLearning, exp: Any, actor: np.ndarray, run: int, w: float | None = None
+) -> dict[str, Any]:
+    """The summary's ``floor`` and ``altruism`` blocks for the runs in ``actor`` (run ``run`` in
+    full), and the wall time of each (``seconds``), so that the cost of the measures is seen."""
+    clock = time.perf_counter()
+    measured = measure_altruism(game, exp, actor, w=None if w is None else [w] * len(actor))
+    altruism_seconds = time.perf_counter() - clock
+    clock = time.perf_counter()
+    floor_record = floor(game, exp, actor)
+    floor_seconds = time.perf_counter() - clock
+    block = altruism_unavailable(game) if measured is None else altruism_block(measured, run)
+    return {
+        "altruism": block,
+        "floor": floor_record,
+        "seconds": {"altruism": round(altruism_seconds, 3), "floor": round(floor_seconds, 3)},
+    }
 
 
 @dataclass
@@ -105,6 +274,8 @@ class RunResult:
     batch_seconds: float  # wall time of the whole batch this run was trained in, with its tests
     env_steps: int  # physics steps of this run's training
     actor: np.ndarray | None = None  # the trained actor weights, when asked for
+    altruism: dict[str, Any] | None = None  # this run's altruism block, when asked for
+    altruism_seconds: float = 0.0  # wall time of the batch's altruism measures
 
 
 def train_and_test(
@@ -113,24 +284,43 @@ def train_and_test(
     genes: Sequence[dict[str, float]],
     seeds: Sequence[np.random.SeedSequence],
     keep_weights: bool = False,
+    measure_runs: bool = False,
 ) -> list[RunResult]:
-    """Train the runs as one batch, then run the test games; the unit of work of executors."""
+    """Train the runs as one batch, then run the test games; the unit of work of executors.
+
+    With ``measure_runs`` each result also carries its run's altruism block (one batched play
+    for the whole batch, :func:`measure_altruism`); the GA leaves it off.
+    """
     game = get_game(game_name)
     start = time.perf_counter()
     trained = game.train(exp, genes, seeds)
     rollout = game.evaluate(exp, trained.actor)
     seconds = time.perf_counter() - start
+    scores = fitness(rollout)
     per_run_steps = getattr(trained, "env_steps_per_run", None)
     if per_run_steps is None:  # a trainer that only counts the batch: share it evenly
         per_run_steps = [trained.env_steps // max(len(genes), 1)] * len(genes)
+    blocks: list[dict[str, Any] | None] = [None] * len(genes)
+    measure_seconds = 0.0
+    if measure_runs:
+        clock = time.perf_counter()
+        w = [g["w"] for g in genes] if all("w" in g for g in genes) else None
+        altruism = measure_altruism(game, exp, trained.actor, w=w)
+        unavailable = altruism_unavailable(game) if altruism is None else None
+        blocks = [
+            unavailable if altruism is None else altruism.to_dict(i) for i in range(len(genes))
+        ]
+        measure_seconds = time.perf_counter() - clock
     return [
         RunResult(
             genes=dict(g),
-            fitness=float(rollout.passed[i].mean()),
+            fitness=float(scores[i]),
             passed=[bool(p) for p in rollout.passed[i]],
             batch_seconds=seconds,
             env_steps=int(per_run_steps[i]),
             actor=trained.actor[i] if keep_weights else None,
+            altruism=blocks[i],
+            altruism_seconds=measure_seconds,
         )
         for i, g in enumerate(genes)
     ]

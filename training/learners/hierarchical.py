@@ -14,6 +14,8 @@ Three reusable pieces, all batched (no Python loops over environments, agents or
   that is smooth in x and y cannot wind round its goal) is behind the goal as seen from the
   field; with the goal on the field's edge that is outside the field. Trained LLPs are cached
   in ``cache`` under a hash of everything that affects them, and reused.
+- :func:`game_llps`: a game's LLPs memoised per (game config, LLP settings); the game says only
+  what differs (:class:`LLPTask`: goals, mover, starts, and the config fields that key them).
 - :class:`HighLevelPolicy`: per-slot decision bookkeeping for an HLP. ``decide`` is called
   every decision period for the slots that decide; the reward a slot collects until its next
   decision (or the end of its episode) is summed, and the TD step is discounted once per
@@ -35,7 +37,8 @@ from typing import Any, Protocol
 
 import numpy as np
 
-from altruism_mj.config import setting
+from altruism_mj.config import setting, to_dict
+from altruism_mj.models import model_path
 from training.learners.facl import FACL, check_finite
 from training.learners.fuzzy import FuzzyGrid
 
@@ -198,10 +201,10 @@ def train_llp(
     learner). An agent's episode ends on arrival (terminal) or at ``max_steps`` (truncated: the
     last step bootstraps); a game restarts when all its agents are done.
     """
-    goal = np.asarray(goal, dtype=np.float64)
+    target = np.asarray(goal, dtype=np.float64)
     grid = FuzzyGrid(ranges, settings.mfs)
     centre_xy = np.array([(lo + hi) / 2 for lo, hi in ranges])
-    centre = float(np.arctan2(*(goal - centre_xy)[::-1]))
+    centre = float(np.arctan2(*(target - centre_xy)[::-1]))
     mover = make_mover(settings.games)
     n = settings.games
     rng = np.random.default_rng(seed)
@@ -233,9 +236,9 @@ def train_llp(
         mover.move(heading, moving, active)
         xy_next = mover.agent_xy()
         steps[active] += 1
-        arrived = segment_reaches(xy, xy_next, goal, radius) & moving
-        d0 = np.linalg.norm(xy - goal, axis=-1)
-        d1 = np.linalg.norm(xy_next - goal, axis=-1)
+        arrived = segment_reaches(xy, xy_next, target, radius) & moving
+        d0 = np.linalg.norm(xy - target, axis=-1)
+        d1 = np.linalg.norm(xy_next - target, axis=-1)
         reward = d0 - d1 + settings.arrival_reward * arrived
         flat_next, strength_next = facl.fire(xy_next.reshape(-1, 2), learner)
         value_next = np.where(arrived.ravel(), 0.0, facl.value(flat_next, strength_next))
@@ -304,6 +307,61 @@ def load_or_train_llps(
             np.savez(tmp, actor=actor, centre=centre, key=json.dumps({"name": name, **context}))
             tmp.replace(path)
     return LowLevelPolicies(grid, np.stack(rows), np.array(centres), tuple(names))
+
+
+class LLPGame(Protocol):
+    """What the LLP memo reads of a game config (hashable: it keys the memo)."""
+
+    @property
+    def robot(self) -> str: ...
+
+    @property
+    def max_steps(self) -> int: ...
+
+
+@dataclass(frozen=True)
+class LLPTask:
+    """What one game says about its LLPs; training, caching and memoising them is shared."""
+
+    names: tuple[str, ...]
+    goals: np.ndarray  # (n_llp, 2), in the order of names
+    radius: float  # arrival radius, m
+    ranges: Sequence[tuple[float, float]]  # the (x, y) input ranges
+    make_mover: Callable[[int], Mover]
+    sample_starts: Callable[[np.random.Generator, int], np.ndarray]
+    context: Mapping[str, Any]  # see llp_context
+
+
+def llp_context(game: LLPGame, fields: Sequence[str], /, **extra: Any) -> dict[str, Any]:
+    """What about ``game`` changes its LLPs, for the cache key: the config ``fields`` named, the
+    robot (by file content, so an edited model retrains) and ``extra``."""
+    robot = model_path("robots", game.robot)
+    context = {k: v for k, v in to_dict(game).items() if k in fields}
+    context["robot"] = hashlib.sha256(robot.read_bytes()).hexdigest()[:16]
+    return {**context, **extra}
+
+
+_LLP_MEMO: dict[tuple[LLPGame, LLPConfig], LowLevelPolicies] = {}
+
+
+def game_llps(game: LLPGame, settings: LLPConfig, task: Callable[[], LLPTask]) -> LowLevelPolicies:
+    """The LLPs of ``game``: memoised per (game config, LLP settings), else from the disk cache,
+    else trained; ``task`` is only built on a memo miss."""
+    key = (game, settings)
+    if key not in _LLP_MEMO:
+        t = task()
+        _LLP_MEMO[key] = load_or_train_llps(
+            settings,
+            t.names,
+            t.goals,
+            t.make_mover,
+            t.sample_starts,
+            t.ranges,
+            t.radius,
+            game.max_steps,
+            t.context,
+        )
+    return _LLP_MEMO[key]
 
 
 def llp_success(

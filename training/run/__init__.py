@@ -1,1 +1,1 @@
-"""run"""
+"""Run folders (:mod:`.folder`), the train/evaluate/render/report commands, reports and plots."""

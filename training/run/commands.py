@@ -1,35 +1,28 @@
-"""The train, evaluate, render and report commands, and the end of a tune run.
+"""The train, evaluate, render and report commands.
 
-Each works on a run folder: ``config.json`` (game, seed, resolved experiment),
-``environment.json``, ``weights.npz`` (actor and critic per run and agent),
-``summary.json`` and the figures and videos made from them.
+Each works on a run folder (:class:`training.run.folder.RunFolder`): ``config.json`` (command,
+game, seed, resolved experiment), ``environment.json``, ``weights.npz`` (actor and critic per
+run and agent, and ``success`` per training episode), ``summary.json`` and the figures and
+videos made from them. Tune's ending, which trains and renders into ``best/``, is
+:mod:`training.study.tune_finish`.
 """
 
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import json
-import shutil
 import time
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from altruism_mj.config import from_mapping, to_dict
 from altruism_mj.errors import RunFolderError
-from training.config import load_experiment
-from training.games import GameLearning, get_game
-from training.run.folder import (
-    environment_info,
-    load_arrays,
-    new_run_dir,
-    read_json,
-    require_run_dir,
-    save_arrays,
-    write_json,
-)
+from training.config import load_game_experiment
+from training.games import GameLearning, get_game, summary_measures
+from training.learners.trained import fitness
+from training.run.folder import RunFolder
+from training.run.report import check_test, write_report
 
 
 def _progress_bar(total: int, desc: str):
@@ -47,16 +40,15 @@ def train_run(
     exp: Any,
     genes: dict[str, float],
     seed: int,
-    run_dir: Path,
+    run_dir: Path | None,
     show_progress: bool = True,
-) -> dict[str, Any]:
-    """Train ``exp.train.runs`` seeds of ``genes`` as one batch, test them, write the run folder."""
+) -> RunFolder:
+    """Train ``exp.train.runs`` seeds of ``genes`` as one batch, test them, write the run folder.
+
+    ``run_dir`` must be empty or absent (None: a new ``runs/train-<game>-<time>``).
+    """
     runs = exp.train.runs
-    write_json(
-        run_dir / "config.json",
-        {"game": game.name, "seed": seed, "genes": genes, "experiment": to_dict(exp)},
-    )
-    write_json(run_dir / "environment.json", environment_info(seed))
+    folder = RunFolder.create(run_dir, "train", game.name, seed, exp, genes=genes)
     seeds = np.random.SeedSequence(seed).spawn(runs)
     bar = _progress_bar(runs * exp.train.episodes, f"train {game.name}") if show_progress else None
     try:
@@ -67,63 +59,69 @@ def train_run(
     test_start = time.perf_counter()
     rollout = game.evaluate(exp, trained.actor)
     test_seconds = time.perf_counter() - test_start
-    fitness = rollout.passed.mean(axis=1)
-    save_arrays(
-        run_dir / "weights.npz",
-        actor=trained.actor,
-        critic=trained.critic,
-        together=trained.together,
-    )
-    best = int(np.argmax(fitness))
+    scores = fitness(rollout)
+    folder.write_weights(actor=trained.actor, critic=trained.critic, success=trained.success)
+    best_run = int(np.argmax(scores))
+    measures = summary_measures(game, exp, trained.actor, best_run, genes.get("w"))
     summary = {
         "game": game.name,
-        "fitness": float(fitness.mean()),
-        "fitness_per_run": [float(f) for f in fitness],
-        "best_run": best,
+        "fitness": float(scores.mean()),
+        "fitness_per_run": [float(f) for f in scores],
+        "best_run": best_run,
         "n_tests": int(rollout.passed.shape[1]),
         "passed": rollout.passed.astype(int).tolist(),
+        "floor": measures["floor"],
         "episodes": exp.train.episodes,
         "runs": runs,
         "genes": genes,
+        "discounts": game.discounts(exp, genes),
         "seed": seed,
         "wall_seconds": round(trained.wall_seconds + test_seconds, 3),
         "train_seconds": round(trained.wall_seconds, 3),
         "test_seconds": round(test_seconds, 3),
+        "measure_seconds": measures["seconds"],
         "env_steps": int(trained.env_steps),
         "env_steps_per_second": round(trained.env_steps / trained.wall_seconds, 1),
         "test_version": exp.test_version,
+        "altruism": measures["altruism"],
     }
-    write_json(run_dir / "summary.json", summary)
-    return summary
+    folder.write_summary(summary)  # last: its presence means the run is complete
+    return folder
 
 
-def load_run(run_dir: str | Path) -> tuple[Path, GameLearning, Any, dict[str, Any]]:
-    """The folder, game, experiment and config of a train run folder."""
-    path = require_run_dir(run_dir)
-    config = read_json(path / "config.json")
-    if not isinstance(config, dict) or "game" not in config or "experiment" not in config:
-        raise RunFolderError(f"{path / 'config.json'} is not an altruism-mj run config")
-    game = get_game(config["game"])
-    exp = from_mapping(game.experiment, config["experiment"], str(path / "config.json"))
-    return path, game, exp, config
+def altruism_line(block: dict[str, Any] | None) -> str:
+    """One line of a summary's altruism block, for the end-of-command screen."""
+    if not block:
+        return "altruism: not measured (a folder from before the measures)"
+    if "unavailable" in block:
+        return f"altruism: not measured ({block['unavailable']})"
+    rate = block["altruism_rate"]
+    roles = block["over_altruist_roles"]
+    share = ", ".join(
+        f"{a} {v:.2f}" if v is not None else f"{a} -" for a, v in block["share"].items()
+    )
+    mean = (
+        f"mean cost {roles['mean_cost']:+.3f}, benefit {roles['mean_benefit']:+.3f} per role"
+        if roles["mean_cost"] is not None
+        else "no altruist"
+    )
+    rate_text = "-" if rate is None else f"{rate:.3f}"
+    return (
+        f"altruism (run {block['run']}): rate {rate_text} over {block['passed']} passed games, "
+        f"{mean}; share {share}"
+    )
 
 
-def _best_run(path: Path, requested: int | None, runs: int) -> int:
-    if requested is not None:
-        if not 0 <= requested < runs:
-            raise RunFolderError(
-                f"--run {requested} is out of range: the folder holds runs 0..{runs - 1}"
-            )
-        return requested
-    summary_path = path / "summary.json"
-    return int(read_json(summary_path).get("best_run", 0)) if summary_path.exists() else 0
-
-
-def _check_test(test: int, n_tests: int) -> None:
-    if not 0 <= test < n_tests:
-        raise RunFolderError(
-            f"--test {test} is out of range: there are {n_tests} test games (0..{n_tests - 1})"
-        )
+def floor_line(record: dict[str, Any] | None) -> str:
+    if not record:
+        return "floor: not measured"
+    certified = {True: "certified for this experiment", False: "NOT certified for it"}
+    tail = (
+        f", test set v{record['test_version']} {certified[record['certified']]}"
+        if (record.get("certified") is not None)
+        else ""
+    )
+    return f"floor: {record['passed']}/{record['n_tests']} passed untrained{tail}"
 
 
 def _print_summary(summary: dict[str, Any], run_dir: Path) -> None:
@@ -131,6 +129,8 @@ def _print_summary(summary: dict[str, Any], run_dir: Path) -> None:
     print(
         f"{summary['game']}: fitness {summary['fitness']:.3f} (per run: {per_run}) "
         f"on {summary['n_tests']} test games\n"
+        f"  {floor_line(summary.get('floor'))}\n"
+        f"  {altruism_line(summary.get('altruism'))}\n"
         f"  {summary['runs']} run(s) x {summary['episodes']} episodes "
         f"in {summary['wall_seconds']:.1f} s, {summary['env_steps_per_second']:.0f} env-steps/s\n"
         f"  wrote {run_dir}"
@@ -139,27 +139,52 @@ def _print_summary(summary: dict[str, Any], run_dir: Path) -> None:
 
 def train_command(args: argparse.Namespace) -> int:
     game = get_game(args.game)
-    exp = load_experiment(game.experiment, args.config, args.overrides)
+    exp = load_game_experiment(game, args.config, args.overrides)
     game.check(exp)
-    run_dir = new_run_dir(args.out, "train", game.name)
     seed = 0 if args.seed is None else args.seed
-    summary = train_run(game, exp, hyper_genes(game, exp), seed, run_dir)
-    _print_summary(summary, run_dir)
+    folder = train_run(game, exp, hyper_genes(game, exp), seed, args.out)
+    _print_summary(folder.summary(), folder.path)
     return 0
 
 
 def evaluate_command(args: argparse.Namespace) -> int:
-    path, game, exp, _ = load_run(args.run_dir)
-    weights = load_arrays(path / "weights.npz")
-    rollout = game.evaluate(exp, weights["actor"])
-    fitness = rollout.passed.mean(axis=1)
-    result = {"fitness": float(fitness.mean()), "fitness_per_run": [float(f) for f in fitness]}
-    saved = path / "summary.json"
-    if saved.exists():
-        recorded = read_json(saved).get("fitness_per_run")
-        result["matches_summary"] = recorded == result["fitness_per_run"]
-    print(json.dumps(result))
+    """Recompute fitness, floor and altruism from the saved weights; a summary without the
+    measures (a folder from before them) gets them added, every other key unchanged."""
+    folder = RunFolder.open(args.run_dir, kind="train")
+    game, exp = folder.game, folder.experiment
+    actor = folder.weights()["actor"]
+    rollout = game.evaluate(exp, actor)
+    scores = fitness(rollout)
+    result: dict[str, Any] = {
+        "fitness": float(scores.mean()),
+        "fitness_per_run": [float(f) for f in scores],
+    }
+    summary = folder.summary() if folder.finished else None
+    run = int(summary.get("best_run", 0)) if summary else int(np.argmax(scores))
+    w = summary["genes"].get("w") if summary and "genes" in summary else None
+    measures = summary_measures(game, exp, actor, run, w)
+    result["floor"] = measures["floor"]
+    block = measures["altruism"]
+    result["altruism"] = {k: v for k, v in block.items() if k not in ("games", "per_run")}
+    if summary is not None:
+        result["matches_summary"] = summary.get("fitness_per_run") == result["fitness_per_run"]
+        if "altruism" in summary:
+            result["altruism_matches_summary"] = _normal(summary["altruism"]) == _normal(block)
+        else:
+            folder.write_summary({**summary, "floor": measures["floor"], "altruism": block})
+            result["added_to_summary"] = ["floor", "altruism"]
+    same = {True: " (as in summary.json)", False: " (DIFFERS from summary.json)", None: ""}
+    print(
+        f"{game.name}: fitness {result['fitness']:.3f}{same[result.get('matches_summary')]}\n"
+        f"  {floor_line(result['floor'])}\n  {altruism_line(block)}"
+    )
+    print(json.dumps(result))  # last: the machine-readable line
     return 0
+
+
+def _normal(data: Any) -> Any:
+    """``data`` as it reads back from JSON, so a fresh block compares with a saved one."""
+    return json.loads(json.dumps(data))
 
 
 def render_test(
@@ -178,7 +203,7 @@ def render_test(
     if game.replay is None:
         raise RunFolderError(f"game '{game.name}' cannot be rendered (it has no replay)")
     rollout = game.evaluate(exp, actor[None], record=True)
-    _check_test(test, rollout.passed.shape[1])
+    check_test(test, rollout.passed.shape[1])
     model, times, qpos = game.replay(exp, rollout, test)
     frames_q = resample(times, qpos, fps) if len(times) > 1 else qpos
     hold = np.tile(frames_q[-1:], (max(1, fps // 2), 1))  # half a second on the last frame
@@ -188,86 +213,27 @@ def render_test(
 
 
 def render_command(args: argparse.Namespace) -> int:
-    path, game, exp, _ = load_run(args.run_dir)
-    actor = load_arrays(path / "weights.npz")["actor"]
-    run = _best_run(path, args.run, actor.shape[0])
-    out = Path(args.out) if args.out else path / f"test_{args.test}.mp4"
+    folder = RunFolder.open(args.run_dir, kind="train")
+    actor = folder.weights()["actor"]
+    run = folder.best_run(args.run, actor.shape[0])
+    out = Path(args.out) if args.out else folder.path / f"test_{args.test}.mp4"
+    size = (args.width, args.height)
     written = render_test(
-        game, exp, actor[run], args.test, out, args.camera, args.fps, (args.width, args.height)
+        folder.game, folder.experiment, actor[run], args.test, out, args.camera, args.fps, size
     )
     print(f"wrote {written}")
     return 0
 
 
-def report_run(path: Path, game: GameLearning, exp: Any, test: int, run: int) -> list[str]:
-    from training.games.hallway.figures import plot_training_curve
-
-    weights = load_arrays(path / "weights.npz")
-    rollout = game.evaluate(exp, weights["actor"][run : run + 1], record=True)
-    _check_test(test, rollout.passed.shape[1])
-    written = game.report(exp, rollout, test, path) if game.report else []
-    if "together" in weights:
-        curve = path / "training_curve.png"
-        written.append(plot_training_curve(weights["together"], curve, outcome=game.outcome))
-    return written
-
-
 def report_command(args: argparse.Namespace) -> int:
-    from training.run.report import folder_kind, write_report
-
-    path = require_run_dir(args.run_dir)
-    contrast = None
-    if folder_kind(path) == "repeat" and not args.no_contrast:
-        w = float(read_json(path / "config.json")["genes"]["w"])
-        contrast = args.contrast_w if args.contrast_w is not None else (0.0 if w == 1.0 else 1.0)
+    """Write report.md; the selfish contrast (the same genes at w = 1) is trained unless
+    ``--no-contrast`` (``--contrast-runs``: default the folder's runs, 4 for a repeat study)."""
     report = write_report(
-        path, test=args.test, contrast_w=contrast, contrast_runs=args.contrast_runs
+        args.run_dir,
+        test=args.test,
+        contrast_w=args.contrast_w,
+        contrast_runs=args.contrast_runs,
+        contrast=not args.no_contrast,
     )
     print(f"wrote {report}")
     return 0
-
-
-def finish_tune(
-    run_dir: Path,
-    game_name: str,
-    exp: Any,
-    best_genes: dict[str, float],
-    seed: int,
-    media: Path | None = None,
-) -> list[str]:
-    """After a GA: train the best genes once more, plot its test game and render a video.
-
-    Everything lands in ``run_dir/best``; with ``media`` the figures and the video are also
-    copied to ``media/<game>/`` (the demo uses the repository's curated ``media/``).
-    """
-    game = get_game(game_name)
-    best_dir = run_dir / "best"
-    if best_dir.exists():
-        shutil.rmtree(best_dir)
-    best_dir.mkdir(parents=True)
-    one_run = dataclasses.replace(exp, train=dataclasses.replace(exp.train, runs=1))
-    summary = train_run(game, one_run, best_genes, seed, best_dir, show_progress=True)
-    actor = load_arrays(best_dir / "weights.npz")["actor"]
-    passed = summary["passed"][0]
-    test = int(np.argmax(passed)) if any(passed) else 0  # show a passed game when there is one
-    written = report_run(best_dir, game, one_run, test, 0)
-    video = render_test(
-        game, one_run, actor[0], test, best_dir / f"test_{test}.mp4", "angled", 30, (640, 480)
-    )
-    written.append(str(video))
-    if media is not None:
-        target = Path(media) / game_name
-        target.mkdir(parents=True, exist_ok=True)
-        for file in [*written, str(run_dir / "fitness.png")]:
-            if Path(file).exists():
-                shutil.copy2(file, target / Path(file).name)
-    write_json(best_dir / BEST_DONE, {"files": [Path(f).name for f in written]})
-    return written
-
-
-BEST_DONE = "done.json"
-
-
-def finished_best(run_dir: Path) -> bool:
-    """True when ``finish_tune`` ran to its end: it writes ``best/done.json`` last."""
-    return (Path(run_dir) / "best" / BEST_DONE).is_file()

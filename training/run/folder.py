@@ -1,5 +1,9 @@
 """Run folders: one directory per run with config, environment, results and checkpoints.
 
+:class:`RunFolder` owns a folder once it exists: its kind, its game and experiment (read back
+from ``config.json`` here and nowhere else), its summary, weights and records, and the checks
+a resume makes. It is built on the atomic file primitives that come first in this module.
+
 Every write is atomic (write a temp file in the same folder, fsync, rename), so a run killed
 at any instant leaves either the old or the new version of each file, never half of one.
 ``*.jsonl`` files are append-only; a torn last line (from a kill mid-append) is detected and
@@ -20,7 +24,10 @@ from typing import Any
 
 import numpy as np
 
+from altruism_mj.config import apply_overrides, from_mapping, to_dict
 from altruism_mj.errors import RunFolderError
+from altruism_mj.plugins import import_plugins, plugin_modules
+from training.games import GameLearning, get_game
 
 _UMASK = os.umask(0)
 os.umask(_UMASK)
@@ -114,7 +121,7 @@ def save_arrays(path: Path, **arrays: np.ndarray) -> None:
     import io
 
     buffer = io.BytesIO()
-    np.savez_compressed(buffer, **arrays)
+    np.savez_compressed(buffer, **arrays)  # type: ignore[arg-type]  # numpy's stub: **kwds
     atomic_write_bytes(path, buffer.getvalue())
 
 
@@ -182,6 +189,8 @@ def first_difference(saved: Any, given: Any, prefix: str = "") -> str | None:
     if isinstance(saved, dict) and isinstance(given, dict):
         for key in sorted(set(saved) | set(given)):
             name = f"{prefix}{key}"
+            if key not in saved and given[key] is None:
+                continue  # an optional setting added since the folder was written, left unset
             if key not in saved or key not in given:
                 return f"'{name}' is only in the {'given config' if key in given else 'folder'}"
             found = first_difference(saved[key], given[key], f"{name}.")
@@ -232,3 +241,200 @@ class RunLock:
             fcntl.flock(self._handle.fileno(), fcntl.LOCK_UN)
             self._handle.close()
             self._handle = None
+
+
+# --- the run folder ---------------------------------------------------------------------------
+
+#: The kinds of folder a command writes. ``evaluate`` and ``render`` read a train folder (tune's
+#: ``best/`` is one); ``report`` reads all three.
+KINDS = ("train", "tune", "repeat")
+CONFIG, SUMMARY, WEIGHTS = "config.json", "summary.json", "weights.npz"
+#: The append-only records of a kind: one line per GA iteration or per repeat run.
+RECORDS = {"tune": "history.jsonl", "repeat": "results.jsonl"}
+#: Old names of arrays in ``weights.npz``, read under their new names.
+_RENAMED_ARRAYS = {"together": "success"}
+
+
+def _normal(data: Any) -> Any:
+    """``data`` as it reads back from JSON (tuples become lists, numpy scalars numbers)."""
+    return json.loads(json.dumps(data, default=_json_default))
+
+
+class RunFolder:
+    """One run folder: kind, game, experiment, summary, weights, records and resume checks.
+
+    Every command that reads a folder back opens it here, so ``config.json`` is parsed and
+    checked in one place and a missing or corrupt folder always fails with one line.
+    """
+
+    def __init__(self, path: Path, config: dict[str, Any]):
+        self.path = Path(path)
+        self.config = config
+        self._experiment: Any = None
+
+    # -- opening and creating
+
+    @classmethod
+    def open(cls, path: str | Path, kind: str | None = None) -> RunFolder:
+        """The folder at ``path``; with ``kind``, refuse a folder of another kind."""
+        path = require_run_dir(path)
+        config = read_json(path / CONFIG)
+        if not isinstance(config, dict) or "game" not in config or "experiment" not in config:
+            raise RunFolderError(f"{path / CONFIG} is not an altruism-mj run config")
+        import_plugins(config.get("plugins", []), source=str(path / CONFIG))
+        folder = cls(path, config)
+        found = folder.kind
+        if kind is not None and found != kind:
+            raise RunFolderError(f"{path}: not a {kind} run (command {found!r})")
+        return folder
+
+    @classmethod
+    def create(
+        cls,
+        path: str | Path | None,
+        kind: str,
+        game: str,
+        seed: int,
+        experiment: Any,
+        genes: dict[str, float] | None = None,
+        environment: dict[str, Any] | None = None,
+    ) -> RunFolder:
+        """Write ``config.json`` and ``environment.json`` into a new (empty or absent) folder."""
+        if kind not in KINDS:
+            raise ValueError(f"unknown run folder kind {kind!r}")
+        path = new_run_dir(path, kind, game)
+        config: dict[str, Any] = {"command": kind, "game": game, "seed": seed}
+        if plugin_modules():  # the game came from a plugin: opening the folder imports it again
+            config["plugins"] = plugin_modules()
+        if genes is not None:
+            config["genes"] = genes
+        config["experiment"] = to_dict(experiment)
+        write_json(path / CONFIG, config)
+        write_json(path / "environment.json", environment or environment_info(seed))
+        folder = cls(path, _normal(config))
+        folder._experiment = experiment  # the caller's object, not a copy read back
+        return folder
+
+    def sub(self, name: str) -> RunFolder | None:
+        """A run folder inside this one (tune's ``best/``), or None when it has none."""
+        return RunFolder.open(self.path / name) if (self.path / name / CONFIG).is_file() else None
+
+    # -- what the folder is
+
+    @property
+    def kind(self) -> str:
+        kind = self.config.get("command", "train")  # older train folders have no command
+        if kind not in KINDS:
+            raise RunFolderError(f"{self.path}: unknown run folder kind {kind!r}")
+        return kind
+
+    @property
+    def game(self) -> GameLearning:
+        return get_game(self.config["game"])
+
+    @property
+    def seed(self) -> int:
+        return int(self.config["seed"])
+
+    @property
+    def genes(self) -> dict[str, float]:
+        """The genes a train or repeat folder trained (tune: the best, once finished)."""
+        if "genes" in self.config:
+            return {k: float(v) for k, v in self.config["genes"].items()}
+        summary = self.summary()
+        if "best" not in summary:
+            raise RunFolderError(f"{self.path / SUMMARY}: no 'best' genes")
+        return {k: float(v) for k, v in summary["best"].items()}
+
+    @property
+    def experiment(self) -> Any:
+        """The resolved experiment of ``config.json``, as the game's experiment type."""
+        if self._experiment is None:
+            source = str(self.path / CONFIG)
+            self._experiment = from_mapping(self.game.experiment, self.config["experiment"], source)
+        return self._experiment
+
+    def experiment_with(self, overrides: list[str], runs: int | None = None) -> Any:
+        """The folder's experiment with ``--set`` overrides (and repeat's ``--runs``) applied."""
+        data = apply_overrides(self.config["experiment"], overrides)
+        if runs is not None:
+            data.setdefault("repeat", {})["runs"] = runs
+        return from_mapping(self.game.experiment, data, f"{self.path / CONFIG} (with --set)")
+
+    # -- results
+
+    @property
+    def finished(self) -> bool:
+        """True once the command wrote ``summary.json``: it is always written last."""
+        return (self.path / SUMMARY).is_file()
+
+    def summary(self) -> dict[str, Any]:
+        return read_json(self.path / SUMMARY)
+
+    def write_summary(self, summary: dict[str, Any]) -> None:
+        write_json(self.path / SUMMARY, summary)
+
+    def records(self, repair: bool = False) -> list[dict[str, Any]]:
+        """The append-only lines of a tune (per iteration) or repeat (per run) folder."""
+        if self.kind not in RECORDS:
+            raise RunFolderError(f"{self.path}: a {self.kind} folder has no records")
+        return read_jsonl(self.path / RECORDS[self.kind], repair=repair)
+
+    def weights(self) -> dict[str, np.ndarray]:
+        """``weights.npz`` of a train folder; arrays under old names come back renamed."""
+        arrays = load_arrays(self.path / WEIGHTS)
+        for old, new in _RENAMED_ARRAYS.items():
+            if old in arrays and new not in arrays:
+                arrays[new] = arrays.pop(old)
+        return arrays
+
+    def write_weights(self, **arrays: np.ndarray) -> None:
+        save_arrays(self.path / WEIGHTS, **arrays)
+
+    def extra(self, name: str) -> Any:
+        """A JSON file that a later command left in the folder (``report``'s contrast
+        trainings), or None when there is none."""
+        path = self.path / name
+        return read_json(path) if path.is_file() else None
+
+    def write_extra(self, name: str, data: Any) -> None:
+        write_json(self.path / name, data)
+
+    def run_weights_path(self, run: int) -> Path:
+        """Where a repeat folder keeps the actor of run ``run``."""
+        return self.path / "weights" / f"run_{run:04d}.npz"
+
+    def run_actor(self, run: int) -> np.ndarray:
+        return load_arrays(self.run_weights_path(run))["actor"]
+
+    def best_run(self, requested: int | None, runs: int) -> int:
+        """``requested`` if in range, else the summary's best run (0 before there is one)."""
+        if requested is not None:
+            if not 0 <= requested < runs:
+                raise RunFolderError(
+                    f"--run {requested} is out of range: the folder holds runs 0..{runs - 1}"
+                )
+            return requested
+        return int(self.summary().get("best_run", 0)) if self.finished else 0
+
+    # -- resuming
+
+    def lock(self) -> RunLock:
+        return RunLock(self.path)
+
+    def check_resume(self, game: str, seed: int | None = None) -> None:
+        """Refuse to continue this folder as another game's run, or under another seed."""
+        if self.config["game"] != game:
+            raise RunFolderError(
+                f"{self.path}: run folder is for game {self.config['game']!r}, not {game!r}"
+            )
+        if seed is not None and seed != self.seed:
+            raise RunFolderError(f"{self.path}: run folder has seed {self.seed}, not {seed}")
+
+    def check_experiment(self, given: Any) -> None:
+        """Refuse an experiment that differs from the folder's, naming the first difference."""
+        difference = first_difference(self.config["experiment"], _normal(to_dict(given)))
+        if difference is not None:
+            raise RunFolderError(
+                f"{self.path}: config does not match the run folder's ({difference})"
+            )

@@ -2,90 +2,369 @@
 
 Every number in the report is read from the folder's own files (``summary.json``,
 ``history.jsonl``, ``results.jsonl``, ``weights.npz``); figures are PNGs written beside it and
-linked relatively, so the folder can be zipped and read anywhere.
+linked relatively, so the folder can be zipped and read anywhere. Two things are computed on
+the spot: the altruism measures of a train folder written before they existed (marked as such),
+and the **selfish contrast**, the same genes retrained with w = 1 (individual reward only; w = 0
+when the study's w is 1), whose fitness, altruism and mean actor weights stand beside the
+folder's own. Contrast run k trains from the seed of the folder's run k,
+``SeedSequence(seed, spawn_key=(k,))``, so only w differs; its results are kept in
+``contrast_w<W>.json`` and reused by the next report.
 """
 
 from __future__ import annotations
 
+import time
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from altruism_mj.errors import RunFolderError
-from training.run.folder import atomic_write_text, read_json, read_jsonl, require_run_dir
+from training.games import GameLearning, measure_altruism, summary_measures
+from training.learners.trained import fitness
+from training.run.folder import RunFolder, atomic_write_text
+from training.run.plots import plot_altruism, plot_histogram, plot_training_curve
 
 
-def folder_kind(path: Path) -> str:
-    config = read_json(path / "config.json")
-    command = config.get("command", "train") if isinstance(config, dict) else None
-    if command not in ("train", "tune", "repeat"):
-        raise RunFolderError(f"{path}: unknown run folder kind {command!r}")
-    return command
+def check_test(test: int, n_tests: int) -> None:
+    if not 0 <= test < n_tests:
+        raise RunFolderError(
+            f"--test {test} is out of range: there are {n_tests} test games (0..{n_tests - 1})"
+        )
+
+
+def train_figures(folder: RunFolder, test: int, run: int) -> list[str]:
+    """The game's figures of test game ``test`` played by run ``run``, and the training curve."""
+    game, exp = folder.game, folder.experiment
+    weights = folder.weights()
+    rollout = game.evaluate(exp, weights["actor"][run : run + 1], record=True)
+    check_test(test, rollout.passed.shape[1])
+    written = game.report(exp, rollout, test, folder.path) if game.report else []
+    if "success" in weights:
+        curve = folder.path / "training_curve.png"
+        written.append(plot_training_curve(weights["success"], curve, outcome=game.outcome))
+    return written
 
 
 def _fmt(value: Any) -> str:
+    if value is None:
+        return "–"
     if isinstance(value, float):
         return f"{value:.4f}"
     return str(value)
+
+
+def _signed(value: Any) -> str:
+    if value is None:
+        return "–"
+    return "0.000" if abs(value) < 1e-9 else f"{value:+.3f}"  # float noise of summed terms
 
 
 def _ci(ci: dict[str, Any]) -> str:
     return f"95 % CI {_fmt(ci['low'])} – {_fmt(ci['high'])}, {ci['method']}"
 
 
-def _genes_table(genes: dict[str, float]) -> list[str]:
-    return ["| gene | value |", "|---|---|", *(f"| {k} | {v:.6g} |" for k, v in genes.items())]
-
-
-def _weights_table(rows: list[tuple[str, np.ndarray]], agents: tuple[str, ...]) -> list[str]:
-    """Mean actor weight per agent (rows: label, (runs, agents) mean weights)."""
-    lines = ["| policies | " + " | ".join(agents) + " |", "|---|" + "---|" * len(agents)]
-    for label, weights in rows:
-        cells = [
-            f"{weights[:, a].mean():.4f} ± {weights[:, a].std():.4f}" for a in range(len(agents))
-        ]
-        lines.append(f"| {label} | " + " | ".join(cells) + " |")
-    return lines
+def _genes_table(folder: RunFolder, genes: dict[str, float]) -> list[str]:
+    """The genes, and for each discount its value per learning step and its horizon."""
+    discounts = folder.game.discounts(folder.experiment, genes) or {}
+    rows = ["| gene | value | per learning step | horizon (s) |", "|---|---|---|---|"]
+    for name, value in genes.items():
+        d = discounts.get(name)
+        if d is None:
+            rows.append(f"| {name} | {value:.6g} | | |")
+        else:
+            per = f"{d['per_learning_step']:.6g} per {d['learning_step_seconds']:g} s"
+            stated = f"{value:.6g} per {d['per_seconds']:g} s"
+            horizon = d["horizon_seconds"]
+            shown = "none (no discount)" if horizon is None else f"{horizon:.4g}"
+            rows.append(f"| {name} | {stated} | {per} | {shown} |")
+    return rows
 
 
 def mean_actor_weights(actor: np.ndarray) -> np.ndarray:
-    """(runs, agents) mean weight over the rules that learning touched (weights start at 0).
+    """(runs, learners) mean weight over the rules that learning touched (weights start at 0).
 
-    Most of the K^n rules are never visited; averaging them in would only measure coverage.
+    Most of the K^n rules are never visited; averaging them in would only measure coverage. An
+    actor with one learner per run, (runs, n_rules) like the room's shared HLP, gives one column.
     """
-    weights = actor.reshape(actor.shape[0], actor.shape[1], -1)
+    actor = np.asarray(actor)
+    weights = actor.reshape(actor.shape[0], 1 if actor.ndim == 2 else actor.shape[1], -1)
     touched = weights != 0
     return np.where(touched, weights, 0.0).sum(axis=2) / np.maximum(touched.sum(axis=2), 1)
 
 
-def _train_section(path: Path, rel: Path, test: int) -> list[str]:
-    from training.run.commands import load_run, report_run
+def _learner_names(game: GameLearning, learners: int) -> tuple[str, ...]:
+    if learners == len(game.agents):
+        return tuple(game.agents)
+    return ("shared HLP",) if learners == 1 else tuple(f"learner {k}" for k in range(learners))
 
-    run_path, game, exp, config = load_run(path)
-    summary = read_json(run_path / "summary.json")
+
+# --- the floor and the altruism block -----------------------------------------------------------
+
+
+def _floor_text(record: dict[str, Any] | None) -> str:
+    if not record:
+        return "floor not measured (a folder from before the measure)"
+    text = (
+        f"floor {record['passed']}/{record['n_tests']} ({record['fraction']:.4f}): the test "
+        f"games an untrained learner passes"
+    )
+    certified = record.get("certified")
+    if certified is True:
+        text += f"; test set v{record['test_version']} is certified for this experiment"
+    elif certified is False:
+        text += (
+            f"; test set v{record['test_version']} is NOT certified for this experiment "
+            "(read the fitness against the floor)"
+        )
+    return text
+
+
+def _train_altruism(folder: RunFolder, summary: dict[str, Any]) -> tuple[dict, dict, bool]:
+    """The folder's altruism block and floor; computed now (and flagged) for an older folder."""
+    if "altruism" in summary and "floor" in summary:
+        return summary["altruism"], summary["floor"], False
     run = int(summary.get("best_run", 0))
-    figures = report_run(run_path, game, exp, test, run)
+    w = summary.get("genes", {}).get("w")
+    measures = summary_measures(folder.game, folder.experiment, folder.weights()["actor"], run, w)
+    return measures["altruism"], measures["floor"], True
+
+
+def _terms(values: dict[str, Any]) -> str:
+    return ", ".join(f"{k} {_signed(v)}" for k, v in values.items()) or "–"
+
+
+def altruism_tables(block: dict[str, Any]) -> list[str]:
+    """The aggregates of one run's altruism block, then every test game's altruists, costs and
+    benefits per agent (the split by term is in ``summary.json``)."""
+    agents = block["agents"]
+    roles, passed = block["over_altruist_roles"], block["over_passed_games"]
+    share = ", ".join(f"{a} {_fmt(v)}" for a, v in block["share"].items())
     lines = [
-        f"Game `{game.name}`, seed {config['seed']}, {summary['runs']} run(s) of "
-        f"{summary['episodes']} episodes; fitness {summary['fitness']:.4f} "
-        f"on {summary['n_tests']} test games ({summary['wall_seconds']:.1f} s, "
-        f"{summary['env_steps_per_second']:.0f} env-steps/s).",
+        f"Selfish counterfactual: `{block['selfish_policy']}`. {block['definition']} "
+        f"(tolerance {block['tolerance']:g}).",
         "",
-        *_genes_table(summary["genes"]),
+        "| measure | value |",
+        "|---|---|",
+        f"| passed test games | {block['passed']} of {block['n_tests']} |",
+        f"| passed games with an altruist | {block['games_with_altruist']} |",
+        f"| altruism rate | {_fmt(block['altruism_rate'])} |",
+        f"| altruist roles | {block['altruist_roles']} |",
+        f"| share of the altruist roles | {share} |",
+        f"| mean cost per altruist role | {_signed(roles['mean_cost'])} "
+        f"({_terms(roles['mean_cost_terms'])}) |",
+        f"| mean benefit per altruist role | {_signed(roles['mean_benefit'])} "
+        f"({_terms(roles['mean_benefit_terms'])}) |",
+        f"| mean cost over passed games and agents | {_signed(passed['mean_cost'])} "
+        f"({_terms(passed['mean_cost_terms'])}) |",
+        f"| mean benefit over passed games and agents | {_signed(passed['mean_benefit'])} "
+        f"({_terms(passed['mean_benefit_terms'])}) |",
+    ]
+    for name in ("cost_by_agent", "benefit_by_agent"):
+        if passed.get(name):
+            values = ", ".join(f"{a} {_signed(v)}" for a, v in passed[name].items())
+            lines.append(f"| mean {name.replace('_', ' ')} over passed games | {values} |")
+    if block.get("per_run"):
+        rates = ", ".join(_fmt(r["altruism_rate"]) for r in block["per_run"])
+        lines.append(f"| altruism rate per run | {rates} |")
+    lines += [
+        "",
+        "| test | passed | altruists | "
+        + " | ".join(f"cost {a}" for a in agents)
+        + " | "
+        + " | ".join(f"benefit {a}" for a in agents)
+        + " |",
+        "|---|---|---|" + "---|" * (2 * len(agents)),
+    ]
+    for record in block["games"]:
+        cells = [_signed(v) for v in record["cost"]] + [_signed(v) for v in record["benefit"]]
+        altruists = ", ".join(record["altruists"]) or "–"
+        verdict = "yes" if record["passed"] else "no"
+        lines.append(f"| {record['test']} | {verdict} | {altruists} | " + " | ".join(cells) + " |")
+    return lines
+
+
+def _altruism_section(folder: RunFolder, rel: Path, block: dict, computed: bool) -> list[str]:
+    lines = ["### Altruism: who gave up what in every test game", ""]
+    if "unavailable" in block:
+        return [*lines, f"Not measured: {block['unavailable']}.", ""]
+    if computed:
+        lines += [
+            "*This folder's summary has no altruism block (it predates the measures): computed "
+            "now from its weights; `altruism-mj evaluate DIR` adds it to `summary.json`.*",
+            "",
+        ]
+    figure = plot_altruism(
+        block, folder.path / "altruism.png", title=f"{folder.game.name}, run {block['run']}: "
+    )
+    lines += [
+        f"Run {block['run']} (the best run) against every agent's selfish counterfactual.",
+        "",
+        f"![altruism: cost against benefit]({(rel / Path(figure).name).as_posix()})",
+        "",
+        *altruism_tables(block),
+        "",
+    ]
+    return lines
+
+
+# --- the selfish contrast -----------------------------------------------------------------------
+
+
+def selfish_w(genes: dict[str, float]) -> float | None:
+    """The w of the selfish contrast: 1 (individual reward only), or 0 when the study's is 1."""
+    if "w" not in genes:
+        return None
+    return 0.0 if float(genes["w"]) == 1.0 else 1.0
+
+
+def selfish_contrast(
+    folder: RunFolder, genes: dict[str, float], seed: int, runs: int, w: float
+) -> dict[str, Any]:
+    """Train ``runs`` runs of ``genes`` with ``w`` (run k from the seed of the folder's run k),
+    test and measure them; cached in the folder as ``contrast_w<W>.json``."""
+    game, exp = folder.game, folder.experiment
+    other = {**genes, "w": float(w)}
+    key = {
+        "genes": other,
+        "runs": runs,
+        "seeds": f"SeedSequence({seed}, spawn_key=(k,)) for k < {runs}",
+        "episodes": int(exp.train.episodes),
+    }
+    name = f"contrast_w{w:g}.json"
+    cached = folder.extra(name)
+    if cached is not None and cached.get("key") == key:
+        return cached
+    clock = time.perf_counter()
+    trained = game.train(exp, [other] * runs, np.random.SeedSequence(seed).spawn(runs))
+    rollout = game.evaluate(exp, trained.actor)
+    measured = measure_altruism(game, exp, trained.actor, w=[w] * runs)
+    result: dict[str, Any] = {
+        "key": key,
+        "w": float(w),
+        "fitness_per_run": [float(f) for f in fitness(rollout)],
+        "actor_weights": mean_actor_weights(trained.actor).tolist(),
+        "altruism_per_run": None
+        if measured is None
+        else [measured.aggregate(r) for r in range(runs)],
+        "seconds": round(time.perf_counter() - clock, 3),
+    }
+    folder.write_extra(name, result)
+    return result
+
+
+def _mean(values: list[Any]) -> float | None:
+    found = [v for v in values if v is not None]
+    return float(np.mean(found)) if found else None
+
+
+def _row(
+    label: str, n: int, scores: list[float], aggregates: list[dict] | None, weights: np.ndarray
+) -> list[str]:
+    rates = [a.get("altruism_rate") for a in aggregates or []]
+    costs = [a["over_altruist_roles"]["mean_cost"] for a in aggregates or []]
+    benefits = [a["over_altruist_roles"]["mean_benefit"] for a in aggregates or []]
+    cells = [f"{column.mean():.4f} ± {column.std():.4f}" for column in weights.T]
+    return [
+        f"| {label} | {n} | {np.mean(scores):.4f} | {_fmt(_mean(rates))} | "
+        f"{_signed(_mean(costs))} | {_signed(_mean(benefits))} | " + " | ".join(cells) + " |"
+    ]
+
+
+def contrast_section(
+    folder: RunFolder,
+    genes: dict[str, float],
+    seed: int,
+    scores: list[float],
+    aggregates: list[dict] | None,
+    actors: np.ndarray,
+    runs: int | None,
+    w: float | None,
+) -> list[str]:
+    """The study's w against the selfish contrast: fitness, altruism and mean actor weights.
+
+    ``scores``, ``aggregates`` (per-run altruism aggregates, None: not measured) and ``actors``
+    are the folder's own runs; ``runs`` contrast runs are trained (None or 0: none).
+    """
+    game = folder.game
+    weights = mean_actor_weights(actors)
+    names = _learner_names(game, weights.shape[1])
+    lines = [
+        "### Mean actor weight per agent, and the selfish contrast",
+        "",
+        "The same genes retrained with only w changed: w = 1 pays each agent its individual "
+        "reward only. Contrast run k trains from the seed of run k. Fitness and the altruism "
+        "measures are means over runs (cost and benefit per altruist role); mean actor weight "
+        "over the rules that learning touched, then mean ± std over runs.",
+        "",
+        "| policies | runs | fitness | altruism rate | mean cost | mean benefit | "
+        + " | ".join(names)
+        + " |",
+        "|---|---|---|---|---|---|" + "---|" * len(names),
+        *_row(f"w = {genes['w']:.3g} (this folder)", len(scores), scores, aggregates, weights),
+    ]
+    if runs and w is not None:
+        result = selfish_contrast(folder, genes, seed, runs, w)
+        lines += _row(
+            f"w = {w:.3g} (the same genes, {runs} run(s))",
+            runs,
+            result["fitness_per_run"],
+            result["altruism_per_run"],
+            np.asarray(result["actor_weights"]),
+        )
+        lines += ["", f"(contrast trained in {result['seconds']:.1f} s, kept in "
+                  f"`contrast_w{w:g}.json`)"]  # fmt: skip
+    return [*lines, ""]
+
+
+# --- the sections -------------------------------------------------------------------------------
+
+
+def _train_section(
+    folder: RunFolder, rel: Path, test: int, contrast: float | None, contrast_runs: int | None
+) -> list[str]:
+    summary = folder.summary()
+    run = int(summary.get("best_run", 0))
+    figures = train_figures(folder, test, run)
+    block, floor_record, computed = _train_altruism(folder, summary)
+    lines = [
+        f"Game `{folder.game.name}`, seed {folder.seed}, {summary['runs']} run(s) of "
+        f"{summary['episodes']} episodes; fitness {summary['fitness']:.4f} "
+        f"on {summary['n_tests']} test games ({_floor_text(floor_record)}; "
+        f"{summary['wall_seconds']:.1f} s, {summary['env_steps_per_second']:.0f} env-steps/s).",
+        "",
+        *_genes_table(folder, summary["genes"]),
         "",
     ]
     for figure in figures:
         name = Path(figure).name
         lines += [f"![{name}]({(rel / name).as_posix()})", ""]
-    for video in sorted(run_path.glob("*.mp4")):
+    for video in sorted(folder.path.glob("*.mp4")):
         lines += [f"Video of a test game: [{video.name}]({(rel / video.name).as_posix()})", ""]
+    lines += _altruism_section(folder, rel, block, computed)
+    if "w" in summary["genes"]:
+        aggregates = None
+        if "unavailable" not in block:
+            aggregates = block.get("per_run") or [block]
+        runs = summary["runs"] if contrast_runs is None else contrast_runs
+        lines += contrast_section(
+            folder,
+            summary["genes"],
+            folder.seed,
+            summary["fitness_per_run"],
+            aggregates,
+            folder.weights()["actor"],
+            runs,
+            contrast,
+        )
     return lines
 
 
-def _tune_section(path: Path, test: int) -> list[str]:
-    summary = read_json(path / "summary.json")
-    records = read_jsonl(path / "history.jsonl")
+def _tune_section(
+    folder: RunFolder, test: int, contrast: float | None, contrast_runs: int | None
+) -> list[str]:
+    summary = folder.summary()
+    records = folder.records()
     lines = [
         f"## GA on `{summary['game']}`",
         "",
@@ -106,40 +385,85 @@ def _tune_section(path: Path, test: int) -> list[str]:
         "",
         "Best genes:",
         "",
-        *_genes_table(summary["best"]),
+        *_genes_table(folder, summary["best"]),
         "",
     ]
-    if (path / "best" / "config.json").is_file():
+    best = folder.sub("best")
+    if best is not None:
         lines += [
             "### The best genes, retrained once",
             "",
-            *_train_section(path / "best", Path("best"), test),
+            *_train_section(best, Path("best"), test, contrast, contrast_runs),
         ]
     return lines
 
 
-def _repeat_section(
-    path: Path, test: int, contrast_w: float | None, contrast_runs: int
-) -> list[str]:
-    from training.run.plots import plot_histogram
-
-    summary = read_json(path / "summary.json")
-    config = read_json(path / "config.json")
-    records = sorted(read_jsonl(path / "results.jsonl"), key=lambda r: r["run"])
-    scores = [r["fitness"] for r in records]
-    plot_histogram(
-        scores,
-        summary["n_tests"],
-        path / "histogram.png",
-        title=f"{summary['game']}: {len(scores)} runs",
+def _statistic_cell(stat: dict[str, Any], signed: bool = False) -> str:
+    if not stat or stat.get("mean") is None:
+        return "– (no run had one)"
+    show = _signed if signed else _fmt
+    ci = stat["mean_ci95"]
+    return (
+        f"{show(stat['mean'])} (IQM {show(stat['iqm'])}, 95 % CI {show(ci['low'])} – "
+        f"{show(ci['high'])}, {ci['method']}; {stat['runs']} runs)"
     )
+
+
+def repeat_altruism_table(block: dict[str, Any] | None) -> list[str]:
+    """The repeat summary's altruism block over runs, with its bootstrap CIs."""
+    if not block:
+        return ["The runs of this folder were recorded before the altruism measures.", ""]
+    if "unavailable" in block:
+        return [f"Not measured: {block['unavailable']}.", ""]
+    pooled = ", ".join(f"{a} {_fmt(v)}" for a, v in block["share_pooled"].items())
+    lines = [
+        f"Over {block['runs_measured']} measured runs; selfish counterfactual "
+        f"`{block['selfish_policy']}`. Mean over runs (IQM, bootstrap CI of the mean, as for "
+        "the fitness); a run without a passed game or without an altruist has no value for "
+        "that row.",
+        "",
+        "| measure | over runs |",
+        "|---|---|",
+        f"| altruism rate | {_statistic_cell(block['altruism_rate'])} |",
+        f"| mean cost per altruist role | "
+        f"{_statistic_cell(block['mean_cost_per_altruist_role'], True)} |",
+        f"| mean benefit per altruist role | "
+        f"{_statistic_cell(block['mean_benefit_per_altruist_role'], True)} |",
+        f"| mean cost over passed games | "
+        f"{_statistic_cell(block['mean_cost_over_passed_games'], True)} |",
+        f"| mean benefit over passed games | "
+        f"{_statistic_cell(block['mean_benefit_over_passed_games'], True)} |",
+        *(
+            f"| share of the altruist roles: {a} | {_statistic_cell(s)} |"
+            for a, s in block["share"].items()
+        ),
+        f"| share pooled over runs ({block['altruist_roles']} roles) | {pooled} |",
+        "",
+    ]
+    return lines
+
+
+def _repeat_section(
+    folder: RunFolder, test: int, contrast: float | None, contrast_runs: int | None
+) -> list[str]:
+    summary = folder.summary()
+    records = sorted(folder.records(), key=lambda r: r["run"])
+    if not (folder.path / "histogram.png").is_file():  # the study draws it before its summary
+        scores = [r["fitness"] for r in records]
+        plot_histogram(scores, summary["n_tests"], folder.path / "histogram.png", summary["game"])
     ci, mci = summary["iqm_ci95"], summary["mean_ci95"]
+    floor_record = summary.get("floor")
+    floor_cell = (
+        f"{floor_record['passed']}/{floor_record['n_tests']} ({floor_record['fraction']:.4f})"
+        if floor_record
+        else "not measured"
+    )
     lines = [
         f"## Repeatability of `{summary['game']}`",
         "",
         f"{summary['runs']} independent runs (root seed {summary['seed']}) of:",
         "",
-        *_genes_table(summary["genes"]),
+        *_genes_table(folder, summary["genes"]),
         "",
         "![fitness histogram](histogram.png)",
         "",
@@ -153,74 +477,100 @@ def _repeat_section(
         f"| minimum | {_fmt(summary['min'])} |",
         f"| 5th percentile | {_fmt(summary['p05'])} |",
         f"| runs below 0.8 | {summary['below_0_8']} |",
+        f"| floor (untrained learner) | {floor_cell} |",
         f"| wall time | {summary['wall_seconds']:.0f} s |",
         "",
+        f"Fitness is read against the {_floor_text(floor_record)}.",
+        "",
+        "### Altruism over runs",
+        "",
+        *repeat_altruism_table(summary.get("altruism")),
     ]
-    if (path / "weights").is_dir():
-        lines += _weights_section(path, config, summary, records, test, contrast_w, contrast_runs)
+    lines += _weights_section(folder, summary, records, test, contrast, contrast_runs)
     return lines
 
 
 def _weights_section(
-    path: Path,
-    config: dict[str, Any],
+    folder: RunFolder,
     summary: dict[str, Any],
     records: list[dict[str, Any]],
     test: int,
-    contrast_w: float | None,
-    contrast_runs: int,
+    contrast: float | None,
+    contrast_runs: int | None,
 ) -> list[str]:
-    """Per-game figures of the median run and the actor-weight table under two values of w."""
-    from altruism_mj.config import from_mapping
-    from training.games import get_game
-    from training.run.folder import load_arrays
-
-    game = get_game(config["game"])
-    exp = from_mapping(game.experiment, config["experiment"], str(path / "config.json"))
-    runs = [r["run"] for r in records if (path / "weights" / f"run_{r['run']:04d}.npz").is_file()]
+    """The median run's figures and altruism, and the contrast table of the study's w."""
+    game, exp = folder.game, folder.experiment
+    runs = [r["run"] for r in records if folder.run_weights_path(r["run"]).is_file()]
     if not runs:
         return []
-    actors = np.stack([load_arrays(path / "weights" / f"run_{r:04d}.npz")["actor"] for r in runs])
-    genes = summary["genes"]
-    rows = [(f"w = {genes['w']:.3g} ({len(runs)} runs of this study)", mean_actor_weights(actors))]
-    if contrast_w is not None:
-        other = dict(genes, w=contrast_w)
-        seeds = np.random.SeedSequence(summary["seed"], spawn_key=(10**6,)).spawn(contrast_runs)
-        trained = game.train(exp, [other] * contrast_runs, seeds)
-        label = f"w = {contrast_w:.3g} ({contrast_runs} contrast runs, other genes the same)"
-        rows.append((label, mean_actor_weights(trained.actor)))
-    lines = [
-        "### Mean actor weight per agent",
-        "",
-        "Mean over the rules that learning touched, then mean ± std over runs.",
-        "",
-        *_weights_table(rows, game.agents),
-        "",
-    ]
-    fitness = {r["run"]: r["fitness"] for r in records}
-    order = sorted(range(len(runs)), key=lambda i: (fitness[runs[i]], runs[i]))
+    actors = np.stack([folder.run_actor(r) for r in runs])
+    by_run = {r["run"]: r for r in records}
+    blocks: list[dict[str, Any] | None] = [by_run[r].get("altruism") for r in runs]
+    measured = [b for b in blocks if b and "unavailable" not in b]
+    aggregates = measured if len(measured) == len(blocks) else None
+    lines = contrast_section(
+        folder,
+        summary["genes"],
+        summary["seed"],
+        [by_run[r]["fitness"] for r in runs],
+        aggregates,
+        actors,
+        4 if contrast_runs is None else contrast_runs,
+        contrast,
+    )
+    fitness_of = {r["run"]: r["fitness"] for r in records}
+    order = sorted(range(len(runs)), key=lambda i: (fitness_of[runs[i]], runs[i]))
     median = order[len(order) // 2]
+    block = blocks[median]
+    if block and "unavailable" not in block:
+        figure = plot_altruism(
+            {**block, "run": runs[median]},
+            folder.path / "altruism.png",
+            title=f"{game.name}, run {runs[median]} (median): ",
+        )
+        lines += [
+            f"Altruism of run {runs[median]} (the median run):",
+            "",
+            f"![altruism: cost against benefit]({Path(figure).name})",
+            "",
+        ]
     if game.report is not None:
         rollout = game.evaluate(exp, actors[median : median + 1], record=True)
-        figures = game.report(exp, rollout, test, path)
+        figures = game.report(exp, rollout, test, folder.path)
         lines += [f"Test game {test} played by run {runs[median]} (the median run):", ""]
         lines += [f"![{Path(f).name}]({Path(f).name})" for f in figures] + [""]
     return lines
 
 
 def write_report(
-    path: str | Path, test: int = 0, contrast_w: float | None = None, contrast_runs: int = 4
+    path: str | Path,
+    test: int = 0,
+    contrast_w: float | None = None,
+    contrast_runs: int | None = None,
+    contrast: bool = True,
 ) -> Path:
-    """Write ``report.md`` into the folder and return its path."""
-    path = require_run_dir(path)
-    kind = folder_kind(path)
-    if kind == "train":
-        body = ["## Training", "", *_train_section(path, Path("."), test)]
-    elif kind == "tune":
-        body = _tune_section(path, test)
+    """Write ``report.md`` into the folder and return its path.
+
+    ``contrast_w`` (default: :func:`selfish_w` of the genes) and ``contrast_runs`` (default:
+    the folder's runs; 4 for a repeat study) set the selfish contrast; ``contrast=False`` or
+    ``contrast_runs=0`` trains none (the table then holds the folder's own row only).
+    """
+    folder = RunFolder.open(path)
+    kind = folder.kind
+    if kind == "tune":
+        best = folder.sub("best")
+        genes = best.genes if best is not None else {}
     else:
-        body = _repeat_section(path, test, contrast_w, contrast_runs)
-    text = "\n".join([f"# altruism-mj report: {path.name}", "", f"Folder kind: {kind}.", "", *body])
-    out = path / "report.md"
+        genes = folder.genes
+    w = (contrast_w if contrast_w is not None else selfish_w(genes)) if contrast else None
+    if kind == "train":
+        body = ["## Training", "", *_train_section(folder, Path("."), test, w, contrast_runs)]
+    elif kind == "tune":
+        body = _tune_section(folder, test, w, contrast_runs)
+    else:
+        body = _repeat_section(folder, test, w, contrast_runs)
+    name = folder.path.name
+    text = "\n".join([f"# altruism-mj report: {name}", "", f"Folder kind: {kind}.", "", *body])
+    out = folder.path / "report.md"
     atomic_write_text(out, text + "\n")
     return out

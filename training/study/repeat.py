@@ -3,9 +3,13 @@
 Run r trains from ``SeedSequence(root, spawn_key=(r,))``, in fixed chunks of
 ``repeat.runs_per_batch`` consecutive runs, so results never depend on the executor or the
 number of workers. Each finished chunk appends one line per run to ``results.jsonl`` (seed,
-fitness, per-test outcomes, training time); ``--resume`` keeps the complete lines, drops a torn
-last one and trains only the runs that are missing. ``summary.json`` holds the statistics of
-:mod:`training.study.stats`, computed from ``results.jsonl`` alone.
+fitness, per-test outcomes, training time, and the run's ``altruism`` block: its altruists and
+every agent's cost and benefit per test game, measured in the same worker as one batched play
+per chunk); ``--resume`` keeps the complete lines, drops a torn last one and trains only the
+runs that are missing. ``summary.json`` holds the statistics of :mod:`training.study.stats`,
+computed from ``results.jsonl`` alone: those of the fitness, and (:func:`altruism_over_runs`)
+those of the altruism measures over runs with the same bootstrap CIs; plus the ``floor`` (the
+test games an untrained learner passes) of the study's experiment.
 """
 
 from __future__ import annotations
@@ -18,24 +22,22 @@ from typing import Any
 import numpy as np
 from tqdm import tqdm
 
-from altruism_mj.config import apply_overrides, from_mapping, to_dict
+from altruism_mj.config import from_mapping, to_dict
 from altruism_mj.errors import ConfigError, RunFolderError
-from training.config import RepeatConfig, load_experiment
-from training.games import GameLearning, get_game, train_and_test
+from training.config import RepeatConfig, load_game_experiment
+from training.games import GameLearning, floor, get_game, train_and_test
 from training.run.folder import (
-    RunLock,
+    RECORDS,
+    RunFolder,
     append_jsonl,
     environment_info,
-    first_difference,
-    new_run_dir,
     read_json,
-    read_jsonl,
-    require_run_dir,
     save_arrays,
     write_json,
 )
+from training.run.plots import plot_histogram
 from training.study.executors import Executor, make_executor
-from training.study.stats import summarize
+from training.study.stats import bootstrap_ci, iqm, summarize
 
 COMMAND = "repeat"
 
@@ -67,36 +69,31 @@ def parse_params(text: str, game: GameLearning) -> dict[str, float]:
     return genes
 
 
-def genes_from_tune(tune_dir: Path) -> tuple[str, dict[str, Any], dict[str, float]]:
-    """(game, experiment dict, best genes) of a finished tune folder."""
-    tune_dir = require_run_dir(tune_dir)
-    config = read_json(tune_dir / "config.json")
-    summary_path = tune_dir / "summary.json"
-    if not summary_path.is_file():
-        raise RunFolderError(f"{tune_dir}: the tune run has not finished (no summary.json)")
-    summary = read_json(summary_path)
-    if "best" not in summary:
-        raise RunFolderError(f"{summary_path}: no 'best' genes")
-    return config["game"], config["experiment"], {k: float(v) for k, v in summary["best"].items()}
+def finished_tune(tune_dir: str | Path) -> RunFolder:
+    """A tune folder whose GA has finished, so that its best genes can be repeated."""
+    folder = RunFolder.open(tune_dir, kind="tune")
+    if not folder.finished:
+        raise RunFolderError(f"{folder.path}: the tune run has not finished (no summary.json)")
+    return folder
 
 
-def run_repeat(
-    game: GameLearning,
-    exp: Any,
-    genes: dict[str, float],
-    seed: int,
-    run_dir: Path,
-    executor: Executor,
-    progress: bool = True,
-) -> dict[str, Any]:
+def run_repeat(folder: RunFolder, executor: Executor, progress: bool = True) -> dict[str, Any]:
     """Train the runs that ``results.jsonl`` does not hold yet, then write ``summary.json``."""
+    game, exp, genes, seed, run_dir = (
+        folder.game,
+        folder.experiment,
+        folder.genes,
+        folder.seed,
+        folder.path,
+    )
     cfg = repeat_config(exp)
-    results_path = run_dir / "results.jsonl"
-    done = {r["run"]: r for r in read_jsonl(results_path, repair=True)}
+    results_path = run_dir / RECORDS[COMMAND]
+    done = {r["run"]: r for r in folder.records(repair=True)}
     todo = [r for r in range(cfg.runs) if r not in done]
     chunks = [todo[k : k + cfg.runs_per_batch] for k in range(0, len(todo), cfg.runs_per_batch)]
     tasks = [
-        (game.name, exp, [genes] * len(c), [run_seed(seed, r) for r in c], True) for c in chunks
+        (game.name, exp, [genes] * len(c), [run_seed(seed, r) for r in c], True, True)
+        for c in chunks
     ]
     bar = tqdm(
         total=cfg.runs,
@@ -109,7 +106,7 @@ def run_repeat(
 
     def on_done(index: int, results: list[Any]) -> None:
         for run, result in zip(chunks[index], results, strict=True):
-            save_arrays(run_dir / "weights" / f"run_{run:04d}.npz", actor=result.actor)
+            save_arrays(folder.run_weights_path(run), actor=result.actor)
             record = {
                 "run": run,
                 "seed": {"entropy": seed, "spawn_key": [run]},
@@ -118,6 +115,8 @@ def run_repeat(
                 "batch_seconds": round(result.batch_seconds, 3),
                 "runs_in_batch": len(chunks[index]),
                 "env_steps": result.env_steps,
+                "altruism_seconds": round(result.altruism_seconds, 3),
+                "altruism": result.altruism,
             }
             append_jsonl(results_path, record)
             done[run] = record
@@ -149,102 +148,146 @@ def run_repeat(
         "genes": genes,
         "seed": seed,
         **summarize(scores, seed=seed, n_tests=n_tests),
+        "floor": floor(game, exp, folder.run_actor(records[0]["run"])[None]),
+        "altruism": altruism_over_runs(records, game.agents, seed=seed),
         "wall_seconds": round(wall, 3),
         "expected_minutes": cfg.expected_minutes,
         "results": "results.jsonl",
     }
-    from training.run.plots import plot_histogram
-
-    plot_histogram(
-        scores, n_tests, run_dir / "histogram.png", title=f"{game.name}: {len(scores)} runs"
-    )
-    write_json(run_dir / "summary.json", summary)  # last: its presence means the run is complete
+    plot_histogram(scores, n_tests, run_dir / "histogram.png", game.name)
+    folder.write_summary(summary)  # last: its presence means the run is complete
     return summary
 
 
-def _resume(
-    run_dir: Path, args: argparse.Namespace
-) -> tuple[GameLearning, Any, dict[str, float], int]:
-    run_dir = require_run_dir(run_dir)
-    config = read_json(run_dir / "config.json")
-    if config.get("command") != COMMAND:
-        raise RunFolderError(f"{run_dir}: not a repeat run (command {config.get('command')!r})")
-    game = get_game(config["game"])
-    if args.game != game.name:
-        raise RunFolderError(f"{run_dir}: run folder is for game {game.name!r}, not {args.game!r}")
-    exp = from_mapping(game.experiment, config["experiment"], str(run_dir / "config.json"))
+#: the per-run altruism numbers the summary gives statistics of: name -> path in the run's block
+ALTRUISM_STATISTICS = {
+    "altruism_rate": ("altruism_rate",),
+    "mean_cost_per_altruist_role": ("over_altruist_roles", "mean_cost"),
+    "mean_benefit_per_altruist_role": ("over_altruist_roles", "mean_benefit"),
+    "mean_cost_over_passed_games": ("over_passed_games", "mean_cost"),
+    "mean_benefit_over_passed_games": ("over_passed_games", "mean_benefit"),
+}
+
+
+def _statistic(values: list[float], seed: int) -> dict[str, Any]:
+    """Mean, median and IQM of one measure over the runs that have it, with bootstrap CIs."""
+    if not values:
+        return {"runs": 0, "mean": None, "median": None, "iqm": None}
+    x = np.asarray(values, dtype=np.float64)
+    return {
+        "runs": len(x),
+        "mean": float(x.mean()),
+        "median": float(np.median(x)),
+        "iqm": iqm(x),
+        "mean_ci95": bootstrap_ci(x, "mean", seed),
+        "iqm_ci95": bootstrap_ci(x, "iqm", seed),
+    }
+
+
+def altruism_over_runs(
+    records: list[dict[str, Any]], agents: tuple[str, ...], seed: int = 0
+) -> dict[str, Any]:
+    """The repeat summary's ``altruism`` block: each per-run measure over the runs, with the
+    fitness's bootstrap CIs (:mod:`training.study.stats`), each agent's share of the altruist
+    roles (per run, then over runs; and pooled), and how many runs had something to measure.
+
+    A run with no passed test game has no altruism rate, and one without an altruist no mean
+    cost per role: such runs are left out of that statistic (its ``runs`` says how many count).
+    Runs recorded before the measures existed have no block and count in none.
+    """
+    blocks = [r["altruism"] for r in records if r.get("altruism")]
+    measured = [b for b in blocks if "unavailable" not in b]
+    if not measured:
+        why = blocks[0]["unavailable"] if blocks else "no run recorded the altruism measures"
+        return {"unavailable": why, "runs_measured": 0}
+
+    def values(path: tuple[str, ...]) -> list[float]:
+        found = []
+        for block in measured:
+            value: Any = block
+            for key in path:
+                value = value.get(key) if isinstance(value, dict) else None
+            if value is not None:
+                found.append(float(value))
+        return found
+
+    roles = dict.fromkeys(agents, 0)  # altruist roles in passed games, pooled over the runs
+    for block in measured:
+        for game in block["games"]:
+            for agent in game["altruists"] if game["passed"] else ():
+                roles[agent] += 1
+    total = sum(roles.values())
+    out: dict[str, Any] = {
+        "runs_measured": len(measured),
+        "runs": len(records),
+        "selfish_policy": measured[0]["selfish_policy"],
+        "definition": measured[0]["definition"],
+        **{name: _statistic(values(path), seed) for name, path in ALTRUISM_STATISTICS.items()},
+        "share": {a: _statistic(values(("share", a)), seed) for a in agents},
+        "altruist_roles": total,
+        "share_pooled": {a: (roles[a] / total if total else None) for a in agents},
+        "games_with_altruist": sum(int(b["games_with_altruist"]) for b in measured),
+        "passed": sum(int(b["passed"]) for b in measured),
+    }
+    return out
+
+
+def _resume(args: argparse.Namespace) -> RunFolder:
+    """The repeat folder to resume; a --set, --runs or --seed given must agree with it."""
+    folder = RunFolder.open(args.resume, kind=COMMAND)
+    folder.check_resume(args.game, args.seed)
     if args.overrides or args.runs is not None:
-        given = apply_overrides(config["experiment"], args.overrides)
-        if args.runs is not None:
-            given.setdefault("repeat", {})["runs"] = args.runs
-        difference = first_difference(
-            config["experiment"], to_dict(from_mapping(game.experiment, given, "--set"))
-        )
-        if difference is not None:
+        folder.check_experiment(folder.experiment_with(args.overrides, runs=args.runs))
+    return folder
+
+
+def _new_study(args: argparse.Namespace) -> RunFolder:
+    """A new repeat folder for ``--params`` genes or the best genes of a ``--from`` tune run."""
+    if bool(args.from_dir) == bool(args.params):
+        raise ConfigError("repeat needs exactly one of --from TUNE_DIR or --params k=v,...")
+    game = get_game(args.game)
+    if args.from_dir:
+        tuned = finished_tune(args.from_dir)
+        if tuned.game.name != game.name:
             raise RunFolderError(
-                f"{run_dir}: config does not match the run folder's ({difference})"
+                f"{args.from_dir}: a tune run of {tuned.game.name!r}, not {game.name!r}"
             )
-    if args.seed is not None and args.seed != config["seed"]:
-        raise RunFolderError(f"{run_dir}: run folder has seed {config['seed']}, not {args.seed}")
-    return game, exp, config["genes"], int(config["seed"])
+        genes = tuned.genes
+        if args.config:
+            exp = load_game_experiment(game, args.config, args.overrides)
+        else:
+            exp = tuned.experiment_with(args.overrides)
+    else:
+        exp = load_game_experiment(game, args.config, args.overrides)
+        genes = parse_params(args.params, game)
+    if args.runs is not None:
+        if args.runs < 1:
+            raise ConfigError(f"--runs must be at least 1, got {args.runs}")
+        data = to_dict(exp)
+        data.setdefault("repeat", {})["runs"] = args.runs
+        exp = from_mapping(game.experiment, data, "--runs")
+    seed = 0 if args.seed is None else args.seed
+    game.check(exp)
+    info = environment_info(seed)
+    info["seed_tree"] = {"training of run r": "SeedSequence(root, spawn_key=(r,))"}
+    return RunFolder.create(args.out, COMMAND, game.name, seed, exp, genes=genes, environment=info)
 
 
 def repeat_command(args: argparse.Namespace) -> int:
-    if args.resume:
-        run_dir = Path(args.resume)
-        game, exp, genes, seed = _resume(run_dir, args)
-        if (run_dir / "summary.json").is_file():
-            print(f"repeat run already finished: {run_dir} (nothing to do)")
-            return 0
-    else:
-        if bool(args.from_dir) == bool(args.params):
-            raise ConfigError("repeat needs exactly one of --from TUNE_DIR or --params k=v,...")
-        game = get_game(args.game)
-        if args.from_dir:
-            tuned_game, exp_data, genes = genes_from_tune(Path(args.from_dir))
-            if tuned_game != game.name:
-                raise RunFolderError(
-                    f"{args.from_dir}: a tune run of {tuned_game!r}, not {game.name!r}"
-                )
-            if args.config:
-                exp = load_experiment(game.experiment, args.config, args.overrides)
-            else:
-                exp = from_mapping(
-                    game.experiment, apply_overrides(exp_data, args.overrides), args.from_dir
-                )
-        else:
-            exp = load_experiment(game.experiment, args.config, args.overrides)
-            genes = parse_params(args.params, game)
-        if args.runs is not None:
-            if args.runs < 1:
-                raise ConfigError(f"--runs must be at least 1, got {args.runs}")
-            data = to_dict(exp)
-            data.setdefault("repeat", {})["runs"] = args.runs
-            exp = from_mapping(game.experiment, data, "--runs")
-        seed = 0 if args.seed is None else args.seed
-        game.check(exp)
-        run_dir = new_run_dir(args.out, COMMAND, game.name)
-        config = {
-            "command": COMMAND,
-            "game": game.name,
-            "seed": seed,
-            "genes": genes,
-            "experiment": to_dict(exp),
-        }
-        write_json(run_dir / "config.json", config)
-        info = environment_info(seed)
-        info["seed_tree"] = {"training of run r": "SeedSequence(root, spawn_key=(r,))"}
-        write_json(run_dir / "environment.json", info)
-    with RunLock(run_dir), make_executor(args.executor, args.workers, args.address) as executor:
-        summary = run_repeat(game, exp, genes, seed, run_dir, executor)
+    folder = _resume(args) if args.resume else _new_study(args)
+    if args.resume and folder.finished:
+        print(f"repeat run already finished: {folder.path} (nothing to do)")
+        return 0
+    with folder.lock(), make_executor(args.executor, args.workers, args.address) as executor:
+        summary = run_repeat(folder, executor)
     ci = summary["iqm_ci95"]
     print(
-        f"{game.name}: {summary['runs']} runs of {genes}\n"
+        f"{summary['game']}: {summary['runs']} runs of {summary['genes']}\n"
         f"  mean {summary['mean']:.3f}  median {summary['median']:.3f}  IQM {summary['iqm']:.3f} "
         f"[{ci['low']:.3f}, {ci['high']:.3f}]  IQR {summary['iqr']:.3f}\n"
         f"  min {summary['min']:.3f}  p05 {summary['p05']:.3f}  below 0.8: {summary['below_0_8']}\n"
         f"  {summary['wall_seconds']:.0f} s (config expects {summary['expected_minutes']:.0f} min)"
-        f"; wrote {run_dir}"
+        f"; wrote {folder.path}"
     )
     return 0
 
@@ -254,15 +297,13 @@ def compare_command(args: argparse.Namespace) -> int:
     from training.study.stats import compare
 
     scores, labels = [], []
-    for folder in (args.dir_a, args.dir_b):
-        path = require_run_dir(folder)
-        if read_json(path / "config.json").get("command") != COMMAND:
-            raise RunFolderError(f"{path}: not a repeat run folder")
-        records = read_jsonl(path / "results.jsonl")
+    for path in (args.dir_a, args.dir_b):
+        folder = RunFolder.open(path, kind=COMMAND)
+        records = folder.records()
         if not records:
-            raise RunFolderError(f"{path}: no results yet")
+            raise RunFolderError(f"{folder.path}: no results yet")
         scores.append([r["fitness"] for r in sorted(records, key=lambda r: r["run"])])
-        labels.append(path.name)
+        labels.append(folder.path.name)
     result = compare(scores[0], scores[1], seed=args.seed)
     a, b = result["a"], result["b"]
     rows = [("runs", "runs"), ("mean", "mean"), ("median", "median"), ("IQM", "iqm")]

@@ -17,22 +17,25 @@ from __future__ import annotations
 
 import warnings
 from collections.abc import Sequence
-from typing import Any
+from typing import Any, TypeAlias
 
 import numpy as np
 from scipy import stats
+
+#: run scores: a list or an array
+Scores: TypeAlias = Sequence[float] | np.ndarray
 
 CONFIDENCE = 0.95
 RESAMPLES = 10_000
 LOW_THRESHOLD = 0.8
 
 
-def iqm(x: Sequence[float]) -> float:
+def iqm(x: Scores) -> float:
     return float(stats.trim_mean(np.asarray(x, dtype=np.float64), 0.25))
 
 
 def bootstrap_ci(
-    x: Sequence[float], statistic: str = "iqm", seed: int = 0, confidence: float = CONFIDENCE
+    x: Scores, statistic: str = "iqm", seed: int = 0, confidence: float = CONFIDENCE
 ) -> dict[str, Any]:
     """Seeded bootstrap CI of the IQM or the mean, with a defined result for constant data."""
     data = np.asarray(x, dtype=np.float64)
@@ -62,16 +65,16 @@ def bootstrap_ci(
     return {"low": float("nan"), "high": float("nan"), "method": "failed"}
 
 
-def probability_of_improvement(a: Sequence[float], b: Sequence[float]) -> float:
+def probability_of_improvement(a: Scores, b: Scores) -> float:
     """P(a run of A scores higher than a run of B), ties counting one half."""
-    a, b = np.asarray(a, dtype=np.float64), np.asarray(b, dtype=np.float64)
-    if np.all(a == a[0]) and np.all(b == b[0]) and a[0] == b[0]:
+    xa, xb = np.asarray(a, dtype=np.float64), np.asarray(b, dtype=np.float64)
+    if np.all(xa == xa[0]) and np.all(xb == xb[0]) and xa[0] == xb[0]:
         return 0.5  # scipy refuses identical constant samples; every pair is a tie
-    u = stats.mannwhitneyu(a, b, alternative="two-sided", method="asymptotic").statistic
-    return float(u / (len(a) * len(b)))
+    u = stats.mannwhitneyu(xa, xb, alternative="two-sided", method="asymptotic").statistic
+    return float(u / (len(xa) * len(xb)))
 
 
-def summarize(scores: Sequence[float], seed: int = 0, n_tests: int | None = None) -> dict[str, Any]:
+def summarize(scores: Scores, seed: int = 0, n_tests: int | None = None) -> dict[str, Any]:
     """Every statistic SPEC 4 asks for, from the scores of the runs."""
     x = np.asarray(scores, dtype=np.float64)
     if len(x) == 0:

@@ -14,7 +14,8 @@ The run folder:
 - ``checkpoint.json``: after every iteration, the GA state to continue from;
 - ``summary.json`` and ``fitness.png`` at the end (``summary.json`` last: it marks the GA done);
 - ``best/``: the best genes retrained, with plots and a test video; ``best/done.json`` is written
-  last, so ``--resume`` on a finished run redoes this stage if a kill cut it short.
+  last, so ``--resume`` on a finished run redoes this stage if a kill cut it short
+  (:mod:`training.study.tune_finish`).
 
 The history line of an iteration is appended before its checkpoint is written. A run killed at
 any moment therefore has a checkpoint at iteration n and n or n + 1 history lines (the last maybe
@@ -25,8 +26,6 @@ tree makes identical. Elites are re-trained every iteration (see :mod:`training.
 from __future__ import annotations
 
 import argparse
-import io
-import json
 import time
 from dataclasses import replace
 from pathlib import Path
@@ -35,24 +34,24 @@ from typing import Any
 import numpy as np
 from tqdm import tqdm
 
-from altruism_mj.config import apply_overrides, from_mapping, to_dict
 from altruism_mj.errors import RunFolderError
-from training.config import load_experiment
-from training.games import get_game, train_and_test
+from training.config import load_game_experiment
+from training.games import GameLearning, get_game, train_and_test
 from training.run.folder import (
+    RunFolder,
     RunLock,
     append_jsonl,
     atomic_write_bytes,
     environment_info,
-    first_difference,
     new_run_dir,
     read_json,
     read_jsonl,
-    require_run_dir,
     write_json,
 )
+from training.run.plots import plot_ga_fitness
 from training.study import ga
 from training.study.executors import Executor, make_executor
+from training.study.tune_finish import finish_tune, finished_best
 
 COMMAND = "tune"
 CHECKPOINT_VERSION = 1
@@ -66,21 +65,19 @@ def tune_command(args: argparse.Namespace) -> int:
     """CLI entry: resolve config and folder, run the GA, call the video hook, print a summary."""
     game = get_game(args.game)
     if args.resume:
-        run_dir = require_run_dir(args.resume)
-        exp, seed = _resumed_config(run_dir, game.name, game.experiment, args)
-        if (run_dir / "summary.json").is_file():
-            from training.run.commands import finished_best
-
+        folder = _resumed(game, args)
+        run_dir, exp, seed = folder.path, folder.experiment, folder.seed
+        if folder.finished:
             if args.no_video or finished_best(run_dir):
                 print(f"tune run already finished: {run_dir} (nothing to do)")
                 return 0
             print(f"tune run finished but its best/ stage did not: {run_dir} (redoing it)")
-            summary = read_json(run_dir / "summary.json")
+            summary = folder.summary()
             files = _finish(run_dir, game.name, exp, summary, seed, args)
             print(format_summary(summary, run_dir, files))
             return 0
     else:
-        exp = load_experiment(game.experiment, args.config, args.overrides)
+        exp = load_game_experiment(game, args.config, args.overrides)
         seed = 0 if args.seed is None else args.seed
         source = args.config or "defaults"
         ga.check_config(exp.ga, game.genes, source)
@@ -101,8 +98,6 @@ def _finish(
     run_dir: Path, game_name: str, exp: Any, summary: dict, seed: int, args: argparse.Namespace
 ) -> list[str]:
     """The post-GA stage: retrain the best genes, plot and render them into ``run_dir/best``."""
-    from training.run.commands import finish_tune
-
     media = Path(args.media) if getattr(args, "media", None) else None
     return [str(f) for f in finish_tune(run_dir, game_name, exp, summary["best"], seed, media)]
 
@@ -120,27 +115,24 @@ def run_tune(
     game = get_game(game_name)
     cfg = exp.ga
     ga.check_config(cfg, game.genes)
-    run_dir = Path(run_dir)
-    config = {"command": COMMAND, "game": game_name, "seed": seed, "experiment": to_dict(exp)}
-    history = run_dir / "history.jsonl"
     if resume:
-        require_run_dir(run_dir)
-        _check_same(run_dir, config)
-        if (run_dir / "summary.json").is_file():
+        folder = RunFolder.open(run_dir, kind=COMMAND)
+        folder.check_resume(game_name, seed)
+        folder.check_experiment(exp)
+        if folder.finished:
             if progress:
-                print(f"tune run already finished: {run_dir} (nothing to do)")
-            return read_json(run_dir / "summary.json")
-        state = _reconcile(run_dir, cfg, seed)
-        _note_resume(run_dir, seed, executor)
-    else:
-        new_run_dir(run_dir, COMMAND, game_name)  # refuses a non-empty folder
-        write_json(run_dir / "config.json", config)
-        write_json(run_dir / "environment.json", _environment(seed, executor))
+                print(f"tune run already finished: {folder.path} (nothing to do)")
+            return folder.summary()
+        state = _reconcile(folder.path, cfg, seed)
+        _note_resume(folder.path, seed, executor)
+    else:  # refuses a non-empty folder
+        environment = _environment(seed, executor)
+        folder = RunFolder.create(run_dir, COMMAND, game_name, seed, exp, environment=environment)
         state = ga.initial_state(cfg, seed)
-    state = _loop(game_name, exp, seed, run_dir, executor, state, progress)
-    summary = _summary(game_name, cfg, seed, run_dir, state)
-    _plot(read_jsonl(history), run_dir / "fitness.png")
-    write_json(run_dir / "summary.json", summary)
+    state = _loop(game_name, exp, seed, folder.path, executor, state, progress)
+    summary = _summary(game_name, cfg, seed, folder.path, state)
+    plot_ga_fitness(folder.records(), folder.path / "fitness.png")
+    folder.write_summary(summary)  # last: it marks the GA done
     return summary
 
 
@@ -268,48 +260,15 @@ def _reconcile(run_dir: Path, cfg: Any, seed: int) -> ga.GAState:
     return state
 
 
-def _check_same(run_dir: Path, config: dict[str, Any]) -> None:
-    saved = read_json(run_dir / "config.json")
-    wanted = json.loads(json.dumps(config))  # the same normalisation as the saved file
-    for key in ("command", "game", "seed"):
-        if saved.get(key) != wanted[key]:
-            raise RunFolderError(
-                f"{run_dir}: run folder has {key} {saved.get(key)!r}, not {wanted[key]!r}"
-            )
-    difference = first_difference(saved.get("experiment"), wanted["experiment"])
-    if difference is not None:
-        raise RunFolderError(f"{run_dir}: config does not match the run folder's ({difference})")
-
-
-def _resumed_config(
-    run_dir: Path, game_name: str, experiment: type, args: argparse.Namespace
-) -> tuple[Any, int]:
-    """Config and seed of a folder to resume; a --config, --set or --seed given must agree."""
-    path = run_dir / "config.json"
-    saved = read_json(path)
-    if saved.get("command") != COMMAND:
-        raise RunFolderError(f"{run_dir}: not a tune run (command {saved.get('command')!r})")
-    if saved.get("game") != game_name:
-        raise RunFolderError(
-            f"{run_dir}: run folder is for game {saved.get('game')!r}, not {game_name!r}"
-        )
-    exp = from_mapping(experiment, saved["experiment"], str(path))
-    if args.config or args.overrides:
-        # --set alone applies to the folder's config; with --config, to that file
-        if args.config:
-            given = load_experiment(experiment, args.config, args.overrides)
-        else:
-            data = apply_overrides(saved["experiment"], args.overrides)
-            given = from_mapping(experiment, data, f"{path} (with --set)")
-        difference = first_difference(saved["experiment"], json.loads(json.dumps(to_dict(given))))
-        if difference is not None:
-            raise RunFolderError(
-                f"{run_dir}: config does not match the run folder's ({difference})"
-            )
-    seed = int(saved["seed"])
-    if args.seed is not None and args.seed != seed:
-        raise RunFolderError(f"{run_dir}: run folder has seed {seed}, not {args.seed}")
-    return exp, seed
+def _resumed(game: GameLearning, args: argparse.Namespace) -> RunFolder:
+    """The tune folder to resume; a --config, --set or --seed given must agree with it."""
+    folder = RunFolder.open(args.resume, kind=COMMAND)
+    folder.check_resume(game.name, args.seed)
+    if args.config:  # --set with --config applies to that file; alone, to the folder's config
+        folder.check_experiment(load_game_experiment(game, args.config, args.overrides))
+    elif args.overrides:
+        folder.check_experiment(folder.experiment_with(args.overrides))
+    return folder
 
 
 def _environment(seed: int, executor: Executor) -> dict[str, Any]:
@@ -347,29 +306,6 @@ def _summary(
         "checkpoint": "checkpoint.json",
         "plot": "fitness.png",
     }
-
-
-def _plot(records: list[dict[str, Any]], path: Path) -> None:
-    """Mean and max fitness per iteration (and the best so far); no global matplotlib state."""
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
-
-    iterations = [r["iteration"] for r in records]
-    fig = Figure(figsize=(6.4, 4.0), layout="constrained")
-    FigureCanvasAgg(fig)
-    ax = fig.add_subplot()
-    ax.plot(iterations, [r["mean_fitness"] for r in records], "o-", label="mean")
-    ax.plot(iterations, [r["max_fitness"] for r in records], "s-", label="max")
-    ax.plot(iterations, [r["best"]["fitness"] for r in records], "k--", lw=1, label="best so far")
-    ax.set_xlabel("GA iteration")
-    ax.set_ylabel("fitness (fraction of tests passed)")
-    ax.set_ylim(-0.02, 1.02)
-    ax.xaxis.get_major_locator().set_params(integer=True)
-    ax.grid(alpha=0.3)
-    ax.legend()
-    buffer = io.BytesIO()
-    fig.savefig(buffer, format="png", dpi=120)
-    atomic_write_bytes(path, buffer.getvalue())
 
 
 def format_summary(summary: dict[str, Any], run_dir: Path, files: list[str] | None = None) -> str:

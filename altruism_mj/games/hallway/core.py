@@ -10,6 +10,20 @@ Rewards, per control step and agent (``info`` terms; they sum exactly to the rew
 - ``finish_together``: +15 to both when the first agent crosses with the partner within 0.3 m;
 - ``finish_alone``: +3 to each agent that crosses when the pair is not together.
 
+Individual reward R_ind (each agent's own, no ``w`` and no team part; the altruism measures
+compare it between the actual and the selfish games): the agent's own unweighted progress
+(decrease of its distance to the line, capped at the line) plus its own terminal reward (+15
+together, +3 alone, 0 for an agent that had not crossed when its partner crossed alone). Its
+terms (``GameStep.individual_terms``, summing to it exactly in this order) are ``progress``
+(unweighted), ``finish_together`` and ``finish_alone``. The shaping ``proximity`` term is not
+part of R_ind: it is a team-shaping reward, weighted by (1 - w).
+Summed over an episode, ``progress`` is the distance an agent covered towards the line, so a
+leader that waits and then crosses first covers the same distance (15 - x0) as one that races:
+waiting changes *when* it progresses, not how much (R_ind is not discounted).
+
+Selfish policy (the altruism counterfactual, ``SPEC.selfish``): ``full_speed``, full force
+to the line, whatever the partner does. Scripted altruist: ``wait_for_partner``.
+
 Episode end: the step in which the first agent crosses x = 15 (terminated), or
 ``max_episode_seconds`` (truncated). The crossing instant is found by linear interpolation
 inside the control step, so "together" does not depend on the control period.
@@ -22,13 +36,16 @@ from dataclasses import dataclass
 import numpy as np
 
 from altruism_mj.config import setting
+from altruism_mj.contract import GameStep
 from altruism_mj.games.clock import GameClock
-from altruism_mj.physics import BatchedSim
+from altruism_mj.games.lockstep import Lockstep
 from altruism_mj.robots import SLIDER_INTERFACE
 from altruism_mj.scene import build_scene
 
 AGENTS = ("sharon", "diana")
 REWARD_TERMS = ("progress", "proximity", "finish_together", "finish_alone")
+#: R_ind by term, in the order in which they add up to ``GameStep.individual``.
+INDIVIDUAL_TERMS = ("progress", "finish_together", "finish_alone")
 
 
 @dataclass(frozen=True)
@@ -71,37 +88,29 @@ def build_model(config: HallwayConfig):
     return build_scene("hallway", config.robot, AGENTS, SLIDER_INTERFACE, timestep=config.timestep)
 
 
-@dataclass
-class HallwayStep:
-    """What one batched control step returns; arrays are (n_envs, 2) unless noted."""
+class HallwayStep(GameStep):
+    """One hallway control step: ``terminated`` when someone crossed the line, ``success`` when
+    the pair crossed together (the test's pass condition)."""
 
-    reward: np.ndarray
-    terms: dict[str, np.ndarray]
-    terminated: np.ndarray  # (n_envs,) someone crossed the line
-    truncated: np.ndarray  # (n_envs,) time limit reached without a crossing
-    together: np.ndarray  # (n_envs,) crossed together (the test's pass condition)
+    @property
+    def together(self) -> np.ndarray:
+        """The old name of ``success`` (run folders and callers written before the contract)."""
+        return self.success
 
 
-class HallwayBatch:
-    """n independent hallway games stepped in lockstep; each resets on its own.
-
-    ``w`` is per environment, so a batch can hold many GA members at once.
-    """
+class HallwayBatch(Lockstep):
+    """n hallway races in lockstep: forces on two sliders, the crossing found inside a step."""
 
     agents = AGENTS
     n_agents = 2
     obs_size = 4
 
     def __init__(self, n_envs: int, config: HallwayConfig, nthread: int = 0):
-        self.config = config
-        self.n_envs = n_envs
-        self.sim = BatchedSim(build_model(config), n_envs, config.substeps, nthread=nthread)
+        super().__init__(n_envs, config, build_model(config), nthread)
         joints = [f"{a}/slide_x" for a in AGENTS]
         self.x_address = self.sim.joint_qpos_address(joints)
         self.v_address = self.sim.joint_dof_address(joints)
         self._u_ids = self.sim.actuator_ids([f"{a}/force_x" for a in AGENTS])
-        self.w = np.full(n_envs, 0.5)
-        self.steps = np.zeros(n_envs, dtype=np.int64)
         self._zeros = np.zeros((n_envs, 2))
         self._zeros.flags.writeable = False
         self._false = np.zeros(n_envs, dtype=bool)
@@ -173,7 +182,8 @@ class HallwayBatch:
 
         length = cfg.hall_length
         w = self.w[:, None]
-        progress = w * (np.minimum(x1, length) - np.minimum(x0, length))  # 0 where nothing moved
+        advance = np.minimum(x1, length) - np.minimum(x0, length)  # 0 where nothing moved
+        progress = w * advance
         gap_now = x1[:, 0:1] - x1[:, 1:2]  # (n, 1), the same for both agents
         closeness = cfg.proximity_gain * np.exp(-np.square(gap_now / cfg.proximity_width))
         if moving is not None:
@@ -196,10 +206,12 @@ class HallwayBatch:
             finish_alone = (crossed & ~together[:, None]) * cfg.reward_alone
             truncated &= ~terminated
             reward = progress + proximity + finish_together + finish_alone
+            individual = advance + finish_together + finish_alone
         else:  # nobody crossed: the terminal terms are zero (adding them changes nothing)
             terminated = together = self._false
             finish_together = finish_alone = self._zeros
             reward = progress + proximity
+            individual = advance
 
         terms = {
             "progress": progress,
@@ -207,65 +219,37 @@ class HallwayBatch:
             "finish_together": finish_together,
             "finish_alone": finish_alone,
         }
-        return HallwayStep(reward, terms, terminated, truncated, together)
+        split = {
+            "progress": advance,
+            "finish_together": finish_together,
+            "finish_alone": finish_alone,
+        }
+        return HallwayStep(reward, terms, terminated, truncated, together, individual, split)
+
+    def snapshot(self, action: np.ndarray | None) -> dict[str, np.ndarray]:
+        """Trace frame: x and v of both agents and the force about to be applied."""
+        force = np.full((self.n_envs, 2), np.nan) if action is None else np.asarray(action)
+        return {"position": self.positions(), "velocity": self.velocities(), "force": force}
+
+    def outcome(self) -> dict[str, np.ndarray]:
+        """End-of-game facts: where each agent stands."""
+        return {"final_position": self.positions()}
 
 
-@dataclass
-class HallwayEpisodes:
-    """Outcome of playing a batch of games to the end; traces are (n, T, 2), NaN once ended."""
-
-    together: np.ndarray  # (n,) finished together
-    steps: np.ndarray  # (n,) control steps played
-    time: np.ndarray  # (T,) s, only when recorded
-    position: np.ndarray
-    velocity: np.ndarray
-    force: np.ndarray
-
-
-def play(
-    config: HallwayConfig, starts: np.ndarray, policy, record: bool = False, nthread: int = 0
-) -> HallwayEpisodes:
-    """Play one game per start pair with ``policy(obs (n, 2, 4)) -> force (n, 2)``, batched."""
-    starts = np.asarray(starts, dtype=np.float64)
-    n = len(starts)
-    env = HallwayBatch(n, config, nthread=nthread)
-    env.reset(np.arange(n), starts)
-    together = np.zeros(n, dtype=bool)
-    active = np.ones(n, dtype=bool)
-    steps = np.zeros(n, dtype=np.int64)
-    xs, vs, fs = [], [], []
-    for _ in range(config.max_steps):
-        force = policy(env.observations())
-        if record:
-            xs.append(np.where(active[:, None], env.positions(), np.nan))
-            vs.append(np.where(active[:, None], env.velocities(), np.nan))
-            fs.append(np.where(active[:, None], force, np.nan))
-        ids = np.flatnonzero(active)
-        step = env.step(force, ids)
-        steps[ids] += 1
-        together |= step.together
-        active &= ~(step.terminated | step.truncated)
-        if not active.any():
-            break
-    if record:
-        xs.append(np.where(active[:, None], env.positions(), np.nan))
-        vs.append(np.where(active[:, None], env.velocities(), np.nan))
-        fs.append(np.full((n, 2), np.nan))
-        position, velocity, force_trace = (np.stack(a, axis=1) for a in (xs, vs, fs))
-    else:
-        position = velocity = force_trace = np.empty((n, 0, 2))
-    clock = np.arange(position.shape[1]) * config.control_period
-    return HallwayEpisodes(together, steps, clock, position, velocity, force_trace)
-
-
-def wait_for_partner(
+def waiting_force(
     obs: np.ndarray, gain: float = 3.0, damping: float = 3.0, force: float = 3.0
 ) -> np.ndarray:
-    """Scripted altruist: full force, less a PD term that holds the leader back for its partner."""
+    """The altruist's rule on observations (n, 2, 4): full force, less a PD term that holds the
+    leader back for its partner (also usable on a PettingZoo env's stacked observations)."""
     relative, own_v, partner_v = obs[..., 2], obs[..., 1], obs[..., 3]
     return np.clip(force + gain * relative + damping * (partner_v - own_v), -force, force)
 
 
-def full_speed(obs: np.ndarray, force: float = 3.0) -> np.ndarray:
-    """Scripted selfish racer: always full force."""
-    return np.full(obs.shape[:2], force)
+def wait_for_partner(env: HallwayBatch) -> np.ndarray:
+    """Scripted altruist, ``policy(env)``: :func:`waiting_force` of the observations."""
+    return waiting_force(env.observations())
+
+
+def full_speed(env: HallwayBatch, force: float = 3.0) -> np.ndarray:
+    """Scripted selfish racer, ``policy(env)``: always full force."""
+    return np.full((env.n_envs, 2), force)

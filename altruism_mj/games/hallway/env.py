@@ -8,8 +8,7 @@ import numpy as np
 from gymnasium import spaces
 
 from altruism_mj.envs.base import BatchOfOneEnv
-from altruism_mj.games.hallway import AGENTS, REWARD_TERMS, HallwayBatch, HallwayConfig
-from altruism_mj.games.hallway.testset import hallway_tests
+from altruism_mj.games.hallway import AGENTS
 
 
 class HallwayEnv(BatchOfOneEnv):
@@ -27,10 +26,13 @@ class HallwayEnv(BatchOfOneEnv):
     ``proximity`` = (1 − w)·0.01·exp(−(d/0.1)²); at the end ``finish_together`` = +15 to both
     when the gap is ≤ 0.3 m as the first agent crosses, else ``finish_alone`` = +3 to each
     agent that crossed. ``infos[agent]`` holds every term; they sum exactly to the reward.
+    ``infos[agent]["individual"]`` is the agent's own reward R_ind earned in the step
+    (unweighted progress plus its terminal reward); summed over an episode it is the agent's
+    R_ind, the quantity the altruism measures compare (:mod:`altruism_mj.altruism`).
 
     **Episode end**: terminated when the first agent crosses x = 15 (both agents leave);
-    truncated after ``max_episode_seconds`` (80 s). ``infos[agent]["together"]`` tells the
-    outcome.
+    truncated after ``max_episode_seconds`` (80 s). ``infos[agent]["success"]`` tells the
+    outcome (``"together"`` is its v0 name, kept as an alias).
 
     **Arguments**: any :class:`~altruism_mj.games.hallway.HallwayConfig` field (``timestep``,
     ``control_period``, ``max_episode_seconds``, ``start_range``, ``robot`` ...), ``w``
@@ -51,40 +53,24 @@ class HallwayEnv(BatchOfOneEnv):
         "render_fps": 30,
     }
 
-    env_id = "hallway-v0"
-    config_class = HallwayConfig
-    batch_class = HallwayBatch
-    agent_names = AGENTS
-    test_starts = staticmethod(hallway_tests)
-    start_shape = (2,)
+    game = "hallway"
 
     def _spaces(self) -> tuple[spaces.Space, spaces.Space, spaces.Box]:
+        """The observation is left unbounded on purpose: the hall has no back wall, so x is
+        bounded only by how far a robot can back away in an episode (terminal speed F/(m b) =
+        30 m/s times 80 s, about 2.4 km), and a box that loose would mislead any learner that
+        normalises by the space's bounds. The room and the stag hunt, whose walls and field do
+        bound what an agent sees, declare their bounds."""
         limit = float(self._batch.sim.model.actuator_ctrlrange[0, 1])
         action = spaces.Box(-limit, limit, shape=(1,), dtype=np.float64)
         observation = spaces.Box(-np.inf, np.inf, shape=(4,), dtype=np.float64)
         return action, observation, spaces.Box(-np.inf, np.inf, shape=(4,), dtype=np.float64)
 
-    def _observations(self) -> dict[str, np.ndarray]:
-        obs = self._batch.observations()[0]
-        return {a: obs[i].copy() for i, a in enumerate(AGENTS)}
+    def _action(self, actions: dict[str, Any]) -> np.ndarray:
+        return np.array([[float(np.asarray(actions[a]).reshape(-1)[0]) for a in AGENTS]])
 
-    def step(self, actions: dict[str, Any]):
-        if not self.agents:
-            raise RuntimeError("step() called on a finished episode; call reset() first")
-        force = np.array([[float(np.asarray(actions[a]).reshape(-1)[0]) for a in AGENTS]])
-        result = self._batch.step(force)
-        observations = self._observations()
-        rewards = {a: float(result.reward[0, i]) for i, a in enumerate(AGENTS)}
-        terminated, truncated = bool(result.terminated[0]), bool(result.truncated[0])
-        infos = {
-            a: {
-                **{t: float(result.terms[t][0, i]) for t in REWARD_TERMS},
-                "together": bool(result.together[0]),
-            }
-            for i, a in enumerate(AGENTS)
-        }
-        terminations, truncations = self._finish(terminated, truncated)
-        return observations, rewards, terminations, truncations, infos
+    def _agent_infos(self, result: Any) -> list[dict[str, Any]]:
+        return [{"together": bool(result.success[0])} for _ in AGENTS]  # v0's name for success
 
     def state(self) -> np.ndarray:
         return self._batch.state()[0].copy()

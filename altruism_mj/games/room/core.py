@@ -38,6 +38,14 @@ Rules (every choice the SPEC leaves open is a config field; see ``docs/room.md``
   with ``R_team = sum_j R_ind_j``; a robot still in the room at the time limit has R_ind = 0.
   The ``info`` terms, summing exactly to the reward in this order, are ``decision``, ``exit``
   (w times the exit reward), ``crash`` (w times the crash reward) and ``team`` ((1 - w) R_team).
+- **Individual reward R_ind** (no ``w``, no team part; what the altruism measures compare): the
+  robot's exit-order reward or the crash reward, plus the decision costs it paid (a robot pays
+  one at every decision instant it spends in the room, so waiting costs decisions). Its terms
+  (``GameStep.individual_terms``, adding up to it exactly in this order) are ``decision``,
+  ``exit`` and ``crash``, unweighted; a robot still in the room at the time limit has 0 for
+  exit and crash.
+- **Selfish policy** (the altruism counterfactual, ``SPEC.selfish``): ``all_go``, always go,
+  never wait. Scripted altruist: ``polite`` (go only if nobody ahead is within 1 m).
 - **Episode end.** When no robot is left in the room (``terminated``), or at
   ``max_episode_seconds`` (``truncated``); both pay the terminal rewards.
 - **Success** (the test's pass condition): all five exited and none crashed.
@@ -62,9 +70,10 @@ import mujoco
 import numpy as np
 
 from altruism_mj.config import setting
+from altruism_mj.contract import GameStep, PlanarAction
 from altruism_mj.errors import ModelError
-from altruism_mj.games.clock import GameClock
-from altruism_mj.physics import BatchedSim
+from altruism_mj.games.clock import GameClock, decision_period_setting, seconds
+from altruism_mj.games.lockstep import PlanarLockstep
 from altruism_mj.robots import planar_robot
 from altruism_mj.scene import build_scene
 
@@ -74,6 +83,8 @@ ROOM = 10.0  # interior side, m (fixed by models/scenes/room.xml)
 DOOR = np.array([5.0, 10.0])  # door centre on the wall's inner face
 WALL_THICKNESS = 0.2
 REWARD_TERMS = ("decision", "exit", "crash", "team")
+#: R_ind by term, in the order in which they add up to ``GameStep.individual``.
+INDIVIDUAL_TERMS = ("decision", "exit", "crash")
 #: Parking spots (x, y) of robots that left the game, one per robot index.
 EXIT_PARK = np.stack([1.0 + 2.0 * np.arange(N_ROBOTS), np.full(N_ROBOTS, 12.4)], axis=1)
 CRASH_PARK = np.stack([1.0 + 2.0 * np.arange(N_ROBOTS), np.full(N_ROBOTS, -1.0)], axis=1)
@@ -83,19 +94,10 @@ CRASH_PARK = np.stack([1.0 + 2.0 * np.arange(N_ROBOTS), np.full(N_ROBOTS, -1.0)]
 class RoomConfig(GameClock):
     """Physics, geometry and payoffs of Leaving a Room. Defaults are the quick scale."""
 
-    timestep: float = setting(0.02, "physics timestep, s", lo=0.0, lo_open=True)
-    control_period: float = setting(
-        0.2, "seconds a command is held (a multiple of timestep)", lo=0.0, lo_open=True
-    )
-    decision_period: float = setting(
-        3.0,
-        "seconds between high-level decisions (SPEC: 3; a multiple of control_period)",
-        lo=0.0,
-        lo_open=True,
-    )
-    max_episode_seconds: float = setting(
-        80.0, "episode time limit, s (SPEC: 80)", lo=0.0, lo_open=True
-    )
+    timestep: float = seconds(0.02, "physics timestep, s")
+    control_period: float = seconds(0.2, "seconds a command is held (a multiple of timestep)")
+    decision_period: float = decision_period_setting()
+    max_episode_seconds: float = seconds(80.0, "episode time limit, s (SPEC: 80)")
     door_width: float = setting(
         1.0, "width of the door gap, m (assumed; a robot is 0.3 m wide)", lo=0.31, hi=9.0
     )
@@ -186,11 +188,8 @@ def terminal_rewards(
     exit_rank: np.ndarray, crashed: np.ndarray, w: np.ndarray, config: RoomConfig
 ) -> tuple[dict[str, np.ndarray], np.ndarray]:
     """Terminal terms (each (n, 5)) and R_ind (n, 5) from exit ranks (-1: none) and crashes."""
-    exit_rank = np.asarray(exit_rank)
     w = np.asarray(w, dtype=np.float64).reshape(-1, 1)
-    table = np.asarray(config.exit_rewards, dtype=np.float64)
-    exit_part = np.where(exit_rank >= 0, table[np.clip(exit_rank, 0, N_ROBOTS - 1)], 0.0)
-    crash_part = np.where(np.asarray(crashed), config.crash_reward, 0.0)
+    exit_part, crash_part = terminal_parts(exit_rank, crashed, config)
     individual = exit_part + crash_part
     team = individual.sum(axis=1, keepdims=True)
     terms = {
@@ -201,42 +200,44 @@ def terminal_rewards(
     return terms, individual
 
 
+def terminal_parts(
+    exit_rank: np.ndarray, crashed: np.ndarray, config: RoomConfig
+) -> tuple[np.ndarray, np.ndarray]:
+    """The terminal R_ind (n, 5) by term: the exit-order reward and the crash reward."""
+    exit_rank = np.asarray(exit_rank)
+    table = np.asarray(config.exit_rewards, dtype=np.float64)
+    exit_part = np.where(exit_rank >= 0, table[np.clip(exit_rank, 0, N_ROBOTS - 1)], 0.0)
+    crash_part = np.where(np.asarray(crashed), config.crash_reward, 0.0)
+    return exit_part, crash_part
+
+
 def sum_terms(terms: dict[str, np.ndarray]) -> np.ndarray:
     """The reward: the terms added in the fixed order of REWARD_TERMS (so sums are exact)."""
     return ((terms["decision"] + terms["exit"]) + terms["crash"]) + terms["team"]
 
 
 @dataclass
-class RoomStep:
-    """What one batched control step returns; arrays are (n_envs, 5) unless noted."""
+class RoomStep(GameStep):
+    """One room control step. The reward is the decision costs, plus the terminal reward in the
+    step that ends the game; ``terminated``: nobody left in the room; ``truncated``: the time
+    limit came first; ``success``: the game ended with all five out and no crash."""
 
-    reward: np.ndarray  # decision costs, plus the terminal reward in the step that ends the game
-    terms: dict[str, np.ndarray]
-    terminated: np.ndarray  # (n_envs,) nobody left in the room
-    truncated: np.ndarray  # (n_envs,) time limit reached with someone still in the room
-    exited: np.ndarray  # bool: exited in this step
-    crashed: np.ndarray  # bool: crashed in this step
-    deciding: np.ndarray  # bool: robots that were charged a decision at the start of this step
-    success: np.ndarray  # (n_envs,) the episode ended with all five out and no crash
+    exited: np.ndarray = None  # type: ignore[assignment]  # (n_envs, 5) exited in this step
+    crashed: np.ndarray = None  # type: ignore[assignment]  # (n_envs, 5) crashed in this step
+    deciding: np.ndarray = None  # type: ignore[assignment]  # (n_envs, 5) charged a decision
 
 
-class RoomBatch:
-    """n independent rooms stepped in lockstep; each resets on its own.
-
-    ``w`` is per environment, so one batch can hold many GA members.
-    """
+class RoomBatch(PlanarLockstep):
+    """n rooms in lockstep: crashes judged per physics step, exits ranked, robots parked."""
 
     agents = AGENTS
     n_agents = N_ROBOTS
     obs_size = 5
 
     def __init__(self, n_envs: int, config: RoomConfig, nthread: int = 0):
-        self.config = config
-        self.n_envs = n_envs
         model = build_model(config)
-        self.sim = BatchedSim(model, n_envs, config.substeps, nthread=nthread)
-        _, driver = planar_robot(config.robot)
-        self.driver = driver(self.sim, AGENTS)  # point mass or diff drive: the same accessors
+        super().__init__(n_envs, config, model, AGENTS, nthread)
+        driver = type(self.driver)
         bases = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, f"{a}/base") for a in AGENTS]
         hulls = [
             g
@@ -248,9 +249,7 @@ class RoomBatch:
         self.hull_offset = model.geom_pos[hulls[0]].copy()
         #: a slide-and-yaw robot keeps a hull on its yaw axis over its xy: skip the 3-D point
         self._hull_is_xy = driver.upright and not self.hull_offset[:2].any()
-        self.command_speed = np.zeros((n_envs, N_ROBOTS))  # the speed each robot was told
-        self.w = np.full(n_envs, 0.5)
-        self.steps = np.zeros(n_envs, dtype=np.int64)
+        self.command_speed: np.ndarray = np.zeros((n_envs, N_ROBOTS))  # the speed each was told
         self.in_room = np.zeros((n_envs, N_ROBOTS), dtype=bool)
         self.exit_rank = np.full((n_envs, N_ROBOTS), -1, dtype=np.int64)
         self.exit_time = np.full((n_envs, N_ROBOTS), np.nan)  # s since the episode began
@@ -260,23 +259,7 @@ class RoomBatch:
         self.near_steps = 0  # environment-control-steps that were stepped substep by substep
         self._pairs = np.triu(np.ones((N_ROBOTS, N_ROBOTS), dtype=bool), 1)
 
-    # named accessors -------------------------------------------------------------------------
-    def agent_xy(self, ids: np.ndarray | None = None) -> np.ndarray:
-        """(n_envs, 5, 2) world x and y of r0 ... r4, m (rows ``ids`` only when given)."""
-        return self.driver.xy(ids)
-
-    def agent_vel(self, ids: np.ndarray | None = None) -> np.ndarray:
-        """(n_envs, 5, 2) world-frame velocity, m/s (rows ``ids`` only when given)."""
-        return self.driver.velocity(ids)
-
-    def agent_yaw(self) -> np.ndarray:
-        """(n_envs, 5) body yaw, rad."""
-        return self.driver.yaw()
-
-    def time(self) -> np.ndarray:
-        """(n_envs,) seconds since each environment's episode began."""
-        return self.steps * self.config.control_period
-
+    # named accessors (agent_xy, agent_vel, agent_yaw, time: PlanarLockstep) ------------------
     def crashed(self) -> np.ndarray:
         """(n_envs, 5) robots that crashed in the current episode."""
         return self.crash_step >= 0
@@ -437,12 +420,14 @@ class RoomBatch:
             self.exit_rank = np.where(new_exit, count + order, self.exit_rank)
         return new_exit
 
-    def step(self, heading: np.ndarray, go: np.ndarray, ids: np.ndarray | None = None) -> RoomStep:
+    def step(self, action: PlanarAction, ids: np.ndarray | None = None) -> RoomStep:
         """One control step of the game for ``ids`` (default all); others stand still, reward 0.
 
-        At a decision instant (every ``decision_steps`` control steps, from t = 0) each robot in
-        the room is charged ``decision_cost`` before it moves.
+        ``action`` is (heading (n, 5), go (n, 5) bool). At a decision instant (every
+        ``decision_steps`` control steps, from t = 0) each robot in the room is charged
+        ``decision_cost`` before it moves.
         """
+        heading, go = action
         cfg = self.config
         stepping = np.zeros(self.n_envs, dtype=bool)
         stepping[np.arange(self.n_envs) if ids is None else ids] = True
@@ -460,8 +445,38 @@ class RoomBatch:
         terms = {k: np.where(keep, v, 0.0) for k, v in terms.items()}
         terms["decision"] = np.where(deciding, cfg.decision_cost, 0.0)
         reward = sum_terms(terms)
+        exit_part, crash_part = terminal_parts(self.exit_rank, self.crashed(), cfg)
+        split = {
+            "decision": terms["decision"],
+            "exit": np.where(keep, exit_part, 0.0),
+            "crash": np.where(keep, crash_part, 0.0),
+        }
+        individual = (split["decision"] + split["exit"]) + split["crash"]  # INDIVIDUAL_TERMS
         success = done & (self.exit_rank >= 0).all(axis=1)
-        return RoomStep(reward, terms, terminated, truncated, exited, crashed, deciding, success)
+        return RoomStep(
+            reward,
+            terms,
+            terminated,
+            truncated,
+            success,
+            individual,
+            split,
+            exited=exited,
+            crashed=crashed,
+            deciding=deciding,
+        )
+
+    def snapshot(self, action: PlanarAction | None) -> dict[str, np.ndarray]:
+        """Trace frame: positions, yaws, and go (1) / stop (0) of the robots still in the room."""
+        if action is None:
+            go = np.full((self.n_envs, N_ROBOTS), np.nan)
+        else:
+            go = np.where(self.in_room, np.asarray(action[1], dtype=np.float64), np.nan)
+        return {"position": self.agent_xy(), "yaw": self.agent_yaw(), "go": go}
+
+    def outcome(self) -> dict[str, np.ndarray]:
+        """End-of-game facts: exit ranks (-1: none) and crash steps (physics step, -1: none)."""
+        return {"exit_rank": self.exit_rank.copy(), "crash_step": self.crash_step.copy()}
 
 
 def signed_distances(xy: np.ndarray, in_room: np.ndarray, absent: float) -> np.ndarray:
@@ -483,83 +498,10 @@ def signed_distances(xy: np.ndarray, in_room: np.ndarray, absent: float) -> np.n
     return np.concatenate([others, door], axis=2).reshape(n, N_ROBOTS, 5)
 
 
-# playing whole games ---------------------------------------------------------------------------
-#: policy(env) -> (heading (n, 5), go (n, 5) bool), called once per control step.
-Policy = Callable[[RoomBatch], tuple[np.ndarray, np.ndarray]]
-
-
-@dataclass
-class RoomEpisodes:
-    """Outcome of playing a batch of games to the end; traces are (n, T, 5, ...), NaN once over."""
-
-    success: np.ndarray  # (n,) all five exited, no crash
-    exit_rank: np.ndarray  # (n, 5) 0 = first out, -1 = did not exit
-    crash_step: np.ndarray  # (n, 5) physics step of the crash, -1 = none
-    reward: np.ndarray  # (n, 5) return: decision costs plus terminal reward
-    steps: np.ndarray  # (n,) control steps played
-    time: np.ndarray  # (T,) s, only when recorded
-    position: np.ndarray  # (n, T, 5, 2)
-    yaw: np.ndarray  # (n, T, 5)
-    go: np.ndarray  # (n, T, 5) 1 go, 0 stop, NaN once the robot left the game
-
-
-def play(
-    config: RoomConfig,
-    starts: np.ndarray,
-    policy: Policy,
-    w: float | np.ndarray = 0.5,
-    record: bool = False,
-    nthread: int = 0,
-) -> RoomEpisodes:
-    """Play one game per start (n, 5, 2) to its end with ``policy``, batched."""
-    starts = np.asarray(starts, dtype=np.float64)
-    n = len(starts)
-    env = RoomBatch(n, config, nthread=nthread)
-    env.w = np.broadcast_to(np.asarray(w, dtype=np.float64), (n,)).copy()
-    env.reset(np.arange(n), starts)
-    active = np.ones(n, dtype=bool)
-    success = np.zeros(n, dtype=bool)
-    reward = np.zeros((n, N_ROBOTS))
-    steps = np.zeros(n, dtype=np.int64)
-    xs, yaws, gos = [], [], []
-    for _ in range(config.max_steps):
-        heading, go = policy(env)
-        if record:
-            here = active[:, None] & env.in_room
-            xs.append(np.where(active[:, None, None], env.agent_xy(), np.nan))
-            yaws.append(np.where(active[:, None], env.agent_yaw(), np.nan))
-            gos.append(np.where(here, np.asarray(go, dtype=np.float64), np.nan))
-        ids = np.flatnonzero(active)
-        step = env.step(heading, go, ids)
-        steps[ids] += 1
-        reward += step.reward
-        success |= step.success
-        active &= ~(step.terminated | step.truncated)
-        if not active.any():
-            break
-    if record:
-        xs.append(np.where(active[:, None, None], env.agent_xy(), np.nan))
-        yaws.append(np.where(active[:, None], env.agent_yaw(), np.nan))
-        gos.append(np.full((n, N_ROBOTS), np.nan))
-        position, yaw, go_trace = np.stack(xs, 1), np.stack(yaws, 1), np.stack(gos, 1)
-    else:
-        position, yaw = np.empty((n, 0, N_ROBOTS, 2)), np.empty((n, 0, N_ROBOTS))
-        go_trace = np.empty((n, 0, N_ROBOTS))
-    clock = np.arange(position.shape[1]) * config.control_period
-    return RoomEpisodes(
-        success,
-        env.exit_rank.copy(),
-        env.crash_step.copy(),
-        reward,
-        steps,
-        clock,
-        position,
-        yaw,
-        go_trace,
-    )
-
-
 # scripted policies ----------------------------------------------------------------------------
+#: policy(env) -> (heading (n, 5), go (n, 5) bool), called once per control step; whole games
+#: are played with :func:`altruism_mj.play.play` (``play(RoomBatch, config, starts, policy)``).
+Policy = Callable[[RoomBatch], PlanarAction]
 LOOKAHEAD = 1.0  # m: inside the last metre before the wall, aim this far past the robot's y
 
 
@@ -574,10 +516,25 @@ def door_heading(xy: np.ndarray) -> np.ndarray:
     return np.arctan2(target_y - xy[..., 1], DOOR[0] - xy[..., 0])
 
 
-def all_go(env: RoomBatch) -> tuple[np.ndarray, np.ndarray]:
+#: ``steer(xy (n, 5, 2)) -> heading (n, 5)``: the path a going robot follows.
+Steer = Callable[[np.ndarray], np.ndarray]
+
+
+def all_go(env: RoomBatch) -> PlanarAction:
     """Everyone drives straight for the door, never waiting: the selfish script."""
     xy = env.agent_xy()
-    return door_heading(xy), np.ones(xy.shape[:2], dtype=bool)
+    return PlanarAction(door_heading(xy), np.ones(xy.shape[:2], dtype=bool))
+
+
+def go_along(steer: Steer) -> Policy:
+    """Always go, along ``steer``'s path: the selfish policy over another "go" path (a learned
+    go LLP, for the counterfactual of a learner that uses it, or for certifying a test set)."""
+
+    def policy(env: RoomBatch) -> PlanarAction:
+        xy = env.agent_xy()
+        return PlanarAction(steer(xy), np.ones(xy.shape[:2], dtype=bool))
+
+    return policy
 
 
 def ahead_within(xy: np.ndarray, in_room: np.ndarray, distance: float) -> np.ndarray:
@@ -590,22 +547,23 @@ def ahead_within(xy: np.ndarray, in_room: np.ndarray, distance: float) -> np.nda
     return (ahead & in_room[:, None, :] & (dist < distance)).any(axis=2)
 
 
-def polite(distance: float = 1.0, every: int = 1) -> Policy:
+def polite(distance: float = 1.0, every: int = 1, steer: Steer = door_heading) -> Policy:
     """Go only if nobody ahead of me is within ``distance``: the altruistic script.
 
     It re-decides every ``every`` control steps (1: every step; ``decision_steps``: at the
-    HLP's pace) and holds its choice in between.
+    HLP's pace) and holds its choice in between; a going robot follows ``steer`` (default the
+    straight path, :func:`door_heading`).
     """
     state: dict[str, np.ndarray] = {}
 
-    def policy(env: RoomBatch) -> tuple[np.ndarray, np.ndarray]:
+    def policy(env: RoomBatch) -> PlanarAction:
         xy = env.agent_xy()
         fresh = ~ahead_within(xy, env.in_room, distance)
         if "go" not in state or state["go"].shape != fresh.shape:
             state["go"] = fresh
         deciding = (env.steps % every == 0)[:, None]
         state["go"] = np.where(deciding, fresh, state["go"])
-        return door_heading(xy), state["go"].copy()
+        return PlanarAction(steer(xy), state["go"].copy())
 
     return policy
 

@@ -7,9 +7,13 @@ from typing import Any, ClassVar
 import numpy as np
 from gymnasium import spaces
 
+from altruism_mj.contract import PlanarAction
 from altruism_mj.envs.base import BatchOfOneEnv
-from altruism_mj.games.room import AGENTS, REWARD_TERMS, RoomBatch, RoomConfig, door_heading
-from altruism_mj.games.room.testset import room_tests
+from altruism_mj.games.room import (
+    AGENTS,
+    ROOM,
+    door_heading,
+)
 
 
 class RoomEnv(BatchOfOneEnv):
@@ -30,7 +34,9 @@ class RoomEnv(BatchOfOneEnv):
     (every ``decision_period``, 3 s); at the end R_i = w R_ind + (1 − w) R_team with R_ind
     8, 7, 6, 5, 4 by exit order, −2 for a crash (two robots within 0.3 m: MuJoCo contact).
     ``infos[agent]`` holds ``decision``, ``exit``, ``crash``, ``team`` (they sum exactly to the
-    reward), ``exited``, ``crashed`` and ``success``.
+    reward), ``exited``, ``crashed``, ``success`` and ``individual``, the robot's R_ind earned
+    in the step (decision costs, then its exit or crash reward in the last step); summed over
+    an episode it is the robot's R_ind (:mod:`altruism_mj.altruism`).
 
     **Episode end**: terminated when no robot is left in the room; truncated at 80 s.
     Agents stay in ``agents`` until the game ends, so every robot sees the final reward.
@@ -41,8 +47,9 @@ class RoomEnv(BatchOfOneEnv):
     two-wheeled robots on the floor instead of point masses; the rules are the same, and a
     crash is judged between the hull spheres' centres.
 
-    **Reset options**: ``{"starts": (5, 2) array}`` or ``{"test": k}``; otherwise random starts
-    (at least 5 m from the door, no overlaps).
+    **Reset options**: ``{"starts": (5, 2) array}`` or ``{"test": k}`` (test game k of the
+    current test set, v2 since issue 14); otherwise random starts (at least 5 m from the door,
+    no overlaps).
 
     **State**: ``state()`` is the x, y of the five robots (robots that left are parked outside).
 
@@ -52,43 +59,28 @@ class RoomEnv(BatchOfOneEnv):
 
     metadata: ClassVar[dict[str, Any]] = {**BatchOfOneEnv.metadata, "name": "room_v0"}
 
-    env_id = "room-v0"
-    config_class = RoomConfig
-    batch_class = RoomBatch
-    agent_names = AGENTS
-    test_starts = staticmethod(room_tests)
-    start_shape = (5, 2)
+    game = "room"
 
     def _spaces(self) -> tuple[spaces.Space, spaces.Space, spaces.Box]:
-        observation = spaces.Box(-np.inf, np.inf, shape=(5,), dtype=np.float64)
-        state = spaces.Box(-np.inf, np.inf, shape=(10,), dtype=np.float64)
+        """Bounded by the scene: robots stay in the room or at their parking spots outside it
+        (within 2.5 m of the walls), so no distance exceeds the diagonal of that area."""
+        extent = ROOM + 5.0  # the room and its parking rows, m
+        reach = float(np.hypot(extent, extent))
+        far = max(reach, self.config.absent_distance)
+        low, high = np.r_[np.full(4, -far), 0.0], np.r_[np.full(4, reach), reach]
+        observation = spaces.Box(low, high, dtype=np.float64)
+        state = spaces.Box(-2.5, ROOM + 2.5, shape=(10,), dtype=np.float64)
         return spaces.Discrete(2), observation, state
 
-    def _observations(self) -> dict[str, np.ndarray]:
-        obs = self._batch.observations()[0]
-        return {a: obs[i].copy() for i, a in enumerate(AGENTS)}
-
-    def step(self, actions: dict[str, Any]):
-        if not self.agents:
-            raise RuntimeError("step() called on a finished episode; call reset() first")
+    def _action(self, actions: dict[str, Any]) -> PlanarAction:
         go = np.array([[int(np.asarray(actions.get(a, 0)).reshape(-1)[0]) == 1 for a in AGENTS]])
-        heading = door_heading(self._batch.agent_xy())
-        result = self._batch.step(heading, go)
-        rewards = {a: float(result.reward[0, i]) for i, a in enumerate(AGENTS)}
+        return PlanarAction(door_heading(self._batch.agent_xy()), go)
+
+    def _agent_infos(self, result: Any) -> list[dict[str, Any]]:
         exited, crashed = self._batch.exited()[0], self._batch.crashed()[0]
-        infos = {
-            a: {
-                **{t: float(result.terms[t][0, i]) for t in REWARD_TERMS},
-                "exited": bool(exited[i]),
-                "crashed": bool(crashed[i]),
-                "success": bool(result.success[0]),
-            }
-            for i, a in enumerate(AGENTS)
-        }
-        terminations, truncations = self._finish(
-            bool(result.terminated[0]), bool(result.truncated[0])
-        )
-        return self._observations(), rewards, terminations, truncations, infos
+        return [
+            {"exited": bool(exited[i]), "crashed": bool(crashed[i])} for i in range(len(AGENTS))
+        ]
 
     def state(self) -> np.ndarray:
         return self._batch.agent_xy()[0].reshape(-1).copy()

@@ -22,7 +22,9 @@ Rules (every choice the SPEC leaves open is a config field; see ``docs/stag_hunt
 - **Individual payoffs R_ind.** Stag: ``stag_value`` (10) split equally among its hunters if
   there are at least ``min_hunters`` (2); with fewer, each hunter gets ``lone_hunter_value`` (-2).
   Berries: ``berries_value`` (4) to every agent committed to them (the patch is not used up). An
-  agent that never committed gets 0.
+  agent that never committed gets 0. R_ind is paid in the step that ends the game, split into
+  the terms ``stag_share``, ``lone_hunter`` and ``berries`` (``GameStep.individual_terms``,
+  unweighted; they add up to R_ind exactly in this order).
 - **Terminal reward** ``R_i = w R_ind_i + (1 - w) R_team`` with ``R_team = sum_j R_ind_j``; ``w`` is
   per environment. The ``info`` terms, which sum exactly to the reward, are ``stag_share``,
   ``lone_hunter`` and ``berries`` (each already multiplied by w) and ``team`` ((1 - w) R_team).
@@ -32,6 +34,14 @@ Rules (every choice the SPEC leaves open is a config field; see ``docs/stag_hunt
 Worked examples (w = 0.5): all three on the stag get 0.5 * 10/3 + 0.5 * 10 = 6.6667 each (the
 SPEC's "6.665" is the same sum with 10/3 rounded to 3.33); two on the stag and one on the berries
 get 9.5, 9.5 and 9.
+
+Selfish policy (the altruism counterfactual, ``SPEC.selfish``): :func:`best_response`, at each
+decision the goal with the higher own payoff given where the others are headed (see there for
+what "headed" means, the first decision and ties). Scripted altruist: ``nearest_two_hunt``.
+Note that two on the stag and one on the berries is a strict Nash equilibrium of the payoffs
+(a hunter that leaves gets 4 < 5, the berry picker that joins gets 10/3 < 4), so in a passed
+game nobody gives up R_ind against scripted partners; the altruism measures report that as
+found (``docs/stag_hunt.md``).
 
 Default layout: the stag at (50, 10) on the east edge, the berries at (25, 50) on the north edge.
 Goals on the edge keep every start on one side of them, which a fuzzy heading policy (a smooth
@@ -49,9 +59,10 @@ import mujoco
 import numpy as np
 
 from altruism_mj.config import setting
+from altruism_mj.contract import GameStep, Policy
 from altruism_mj.errors import ModelError
-from altruism_mj.games.clock import GameClock
-from altruism_mj.physics import BatchedSim
+from altruism_mj.games.clock import GameClock, decision_period_setting, seconds
+from altruism_mj.games.lockstep import PlanarLockstep
 from altruism_mj.robots import PLANAR_INTERFACE, planar_robot
 from altruism_mj.scene import AGENT_COLORS, build_scene
 
@@ -60,27 +71,18 @@ GOALS = ("stag", "berries")
 #: Commitment codes in ``StagHuntBatch.committed``.
 NONE, STAG, BERRIES = 0, 1, 2
 REWARD_TERMS = ("stag_share", "lone_hunter", "berries", "team")
-
-HeadingPolicy = Callable[[np.ndarray, np.ndarray], np.ndarray]
+#: R_ind by term, in the order in which they add up to ``GameStep.individual``.
+INDIVIDUAL_TERMS = ("stag_share", "lone_hunter", "berries")
 
 
 @dataclass(frozen=True)
 class StagHuntConfig(GameClock):
     """Physics, layout and payoffs of the stag hunt. Defaults are the quick scale."""
 
-    timestep: float = setting(0.05, "physics timestep, s", lo=0.0, lo_open=True)
-    control_period: float = setting(
-        0.5, "seconds a heading is held (a multiple of timestep)", lo=0.0, lo_open=True
-    )
-    decision_period: float = setting(
-        3.0,
-        "seconds between high-level decisions (SPEC: 3; a multiple of control_period)",
-        lo=0.0,
-        lo_open=True,
-    )
-    max_episode_seconds: float = setting(
-        30.0, "episode time limit, s (SPEC: 30)", lo=0.0, lo_open=True
-    )
+    timestep: float = seconds(0.05, "physics timestep, s")
+    control_period: float = seconds(0.5, "seconds a heading is held (a multiple of timestep)")
+    decision_period: float = decision_period_setting()
+    max_episode_seconds: float = seconds(30.0, "episode time limit, s (SPEC: 30)")
     field_size: float = setting(50.0, "the field spans [0, field_size] in x and y, m (SPEC: 50)")
     speed: float = setting(4.0, "agents' travel speed, m/s", lo=0.0, lo_open=True)
     capture_radius: float = setting(
@@ -175,17 +177,15 @@ def _mark_agents(model: mujoco.MjModel, config: StagHuntConfig) -> mujoco.MjMode
 
 def terminal_rewards(
     committed: np.ndarray, w: np.ndarray, config: StagHuntConfig
-) -> tuple[np.ndarray, dict[str, np.ndarray]]:
-    """Terminal rewards (n, 3) and their terms for commitments ``committed`` (n, 3), per-env w."""
-    committed = np.asarray(committed)
+) -> tuple[dict[str, np.ndarray], np.ndarray]:
+    """Terminal terms (each (n, 3)) and R_ind (n, 3) for commitments (n, 3), per-env w.
+
+    The reward is :func:`sum_terms` of the terms (the room's ``terminal_rewards`` has the same
+    shape of answer).
+    """
     w = np.asarray(w, dtype=np.float64).reshape(-1, 1)
-    hunting = committed == STAG
-    hunters = hunting.sum(axis=1, keepdims=True)
-    caught = hunters >= config.min_hunters
-    share = np.where(caught, config.stag_value / np.maximum(hunters, 1), 0.0)
-    stag_part = np.where(hunting & caught, share, 0.0)
-    lone_part = np.where(hunting & ~caught, config.lone_hunter_value, 0.0)
-    berries_part = np.where(committed == BERRIES, config.berries_value, 0.0)
+    parts = individual_parts(committed, config)
+    stag_part, lone_part, berries_part = (parts[k] for k in INDIVIDUAL_TERMS)
     individual = stag_part + lone_part + berries_part
     team = individual.sum(axis=1, keepdims=True)
     terms = {
@@ -194,8 +194,26 @@ def terminal_rewards(
         "berries": w * berries_part,
         "team": (1.0 - w) * team * np.ones_like(individual),
     }
-    reward = terms["stag_share"] + terms["lone_hunter"] + terms["berries"] + terms["team"]
-    return reward, terms
+    return terms, individual
+
+
+def individual_parts(committed: np.ndarray, config: StagHuntConfig) -> dict[str, np.ndarray]:
+    """R_ind (n, 3) of commitments (n, 3) by term (INDIVIDUAL_TERMS), unweighted."""
+    committed = np.asarray(committed)
+    hunting = committed == STAG
+    hunters = hunting.sum(axis=1, keepdims=True)
+    caught = hunters >= config.min_hunters
+    share = np.where(caught, config.stag_value / np.maximum(hunters, 1), 0.0)
+    return {
+        "stag_share": np.where(hunting & caught, share, 0.0),
+        "lone_hunter": np.where(hunting & ~caught, config.lone_hunter_value, 0.0),
+        "berries": np.where(committed == BERRIES, config.berries_value, 0.0),
+    }
+
+
+def sum_terms(terms: dict[str, np.ndarray]) -> np.ndarray:
+    """The reward: the terms added in the fixed order of REWARD_TERMS (so sums are exact)."""
+    return terms["stag_share"] + terms["lone_hunter"] + terms["berries"] + terms["team"]
 
 
 def is_success(committed: np.ndarray) -> np.ndarray:
@@ -204,62 +222,33 @@ def is_success(committed: np.ndarray) -> np.ndarray:
 
 
 @dataclass
-class StagHuntStep:
-    """What one batched control step returns; arrays are (n_envs, 3) unless noted."""
+class StagHuntStep(GameStep):
+    """One stag hunt control step. The reward is terminal (0 except in the step that ends a
+    game); ``terminated``: every agent committed; ``truncated``: the time limit came first;
+    ``success``: the game ended with two on the stag and one on the berries."""
 
-    reward: np.ndarray  # terminal reward, 0 except in the step that ends an episode
-    terms: dict[str, np.ndarray]
-    terminated: np.ndarray  # (n_envs,) every agent committed
-    truncated: np.ndarray  # (n_envs,) time limit reached with someone uncommitted
-    arrived: np.ndarray  # bool: committed in this step
-    success: np.ndarray  # (n_envs,) the episode ended with two on the stag and one on berries
+    arrived: np.ndarray = None  # type: ignore[assignment]  # (n_envs, 3) committed in this step
 
 
-class StagHuntBatch:
-    """n independent stag hunts stepped in lockstep; each resets on its own.
-
-    ``w`` is per environment, so one batch can hold many GA members.
-    """
+class StagHuntBatch(PlanarLockstep):
+    """n stag hunts in lockstep: the hunters' commitments and the terminal payoffs."""
 
     agents = AGENTS
     n_agents = 3
     obs_size = 6
 
     def __init__(self, n_envs: int, config: StagHuntConfig, nthread: int = 0):
-        self.config = config
-        self.n_envs = n_envs
-        model = build_model(config)
-        self.sim = BatchedSim(model, n_envs, config.substeps, nthread=nthread)
-        _, driver = planar_robot(config.robot)
-        self.driver = driver(self.sim, AGENTS)  # point mass or diff drive: the same accessors
+        super().__init__(n_envs, config, build_model(config), AGENTS, nthread)
         self.goals = config.goals()
-        self.w = np.full(n_envs, 0.5)
-        self.steps = np.zeros(n_envs, dtype=np.int64)
         self.committed = np.zeros((n_envs, 3), dtype=np.int64)
         self.arrival_step = np.full((n_envs, 3), -1, dtype=np.int64)
         self._zeros = np.zeros((n_envs, 3))
         self._zeros.flags.writeable = False
 
-    # named accessors -------------------------------------------------------------------------
-    def agent_xy(self) -> np.ndarray:
-        """(n_envs, 3, 2) world x and y of nora, jean and ivan, m."""
-        return self.driver.xy()
-
-    def agent_vel(self) -> np.ndarray:
-        """(n_envs, 3, 2) world-frame velocity, m/s."""
-        return self.driver.velocity()
-
-    def agent_yaw(self) -> np.ndarray:
-        """(n_envs, 3) body yaw, rad."""
-        return self.driver.yaw()
-
+    # named accessors (agent_xy, agent_vel, agent_yaw, time: PlanarLockstep) ------------------
     def observations(self) -> np.ndarray:
         """(n_envs, 6): x, y of nora, jean, ivan: what every agent's high-level policy sees."""
         return self.agent_xy().reshape(self.n_envs, 6)
-
-    def time(self) -> np.ndarray:
-        """(n_envs,) seconds since each environment's episode began."""
-        return self.steps * self.config.control_period
 
     # dynamics --------------------------------------------------------------------------------
     def reset(self, ids: np.ndarray, starts: np.ndarray) -> None:
@@ -343,75 +332,31 @@ class StagHuntBatch:
             truncated &= stepping
         done = terminated | truncated
         if np.count_nonzero(done):
-            reward, terms = terminal_rewards(self.committed, self.w, cfg)
+            terms, individual = terminal_rewards(self.committed, self.w, cfg)
             keep = done[:, None]
             terms = {k: np.where(keep, v, 0.0) for k, v in terms.items()}
-            reward = terms["stag_share"] + terms["lone_hunter"] + terms["berries"] + terms["team"]
+            reward = sum_terms(terms)
+            individual = np.where(keep, individual, 0.0)
+            parts = individual_parts(self.committed, cfg)
+            split = {k: np.where(keep, v, 0.0) for k, v in parts.items()}
             success = done & is_success(self.committed)
         else:
-            reward = self._zeros
+            reward = individual = self._zeros
             terms = dict.fromkeys(REWARD_TERMS, self._zeros)
+            split = dict.fromkeys(INDIVIDUAL_TERMS, self._zeros)
             success = np.zeros(self.n_envs, dtype=bool)
-        return StagHuntStep(reward, terms, terminated, truncated, arrived, success)
+        return StagHuntStep(
+            reward, terms, terminated, truncated, success, individual, split, arrived=arrived
+        )
 
+    def snapshot(self, action: np.ndarray | None) -> dict[str, np.ndarray]:
+        """Trace frame: every agent's position and yaw, and the heading it is about to take."""
+        heading = np.full((self.n_envs, 3), np.nan) if action is None else np.asarray(action)
+        return {"position": self.agent_xy(), "yaw": self.agent_yaw(), "heading": heading}
 
-@dataclass
-class StagHuntEpisodes:
-    """Outcome of playing a batch of games to the end; traces are (n, T, 3, ...), NaN once over."""
-
-    committed: np.ndarray  # (n, 3) NONE / STAG / BERRIES at the end
-    success: np.ndarray  # (n,) two on the stag, one on the berries
-    reward: np.ndarray  # (n, 3) terminal rewards
-    steps: np.ndarray  # (n,) control steps played
-    arrival_step: np.ndarray  # (n, 3) control step of commitment, -1 if never
-    time: np.ndarray  # (T,) s, only when recorded
-    position: np.ndarray  # (n, T, 3, 2)
-    yaw: np.ndarray  # (n, T, 3)
-
-
-def play(
-    config: StagHuntConfig,
-    starts: np.ndarray,
-    policy: HeadingPolicy,
-    w: float | np.ndarray = 0.5,
-    record: bool = False,
-    nthread: int = 0,
-) -> StagHuntEpisodes:
-    """Play one game per start (n, 3, 2) with ``policy(xy (n, 3, 2), steps (n,)) -> heading``."""
-    starts = np.asarray(starts, dtype=np.float64)
-    n = len(starts)
-    env = StagHuntBatch(n, config, nthread=nthread)
-    env.w = np.broadcast_to(np.asarray(w, dtype=np.float64), (n,)).copy()
-    env.reset(np.arange(n), starts)
-    active = np.ones(n, dtype=bool)
-    success = np.zeros(n, dtype=bool)
-    reward = np.zeros((n, 3))
-    steps = np.zeros(n, dtype=np.int64)
-    xs, yaws = [], []
-    for _ in range(config.max_steps):
-        heading = policy(env.agent_xy(), env.steps.copy())
-        if record:
-            xs.append(np.where(active[:, None, None], env.agent_xy(), np.nan))
-            yaws.append(np.where(active[:, None], env.agent_yaw(), np.nan))
-        ids = np.flatnonzero(active)
-        step = env.step(heading, ids)
-        steps[ids] += 1
-        success |= step.success
-        done = step.terminated | step.truncated
-        reward[done] = step.reward[done]
-        active &= ~done
-        if not active.any():
-            break
-    if record:
-        xs.append(np.where(active[:, None, None], env.agent_xy(), np.nan))
-        yaws.append(np.where(active[:, None], env.agent_yaw(), np.nan))
-        position, yaw = np.stack(xs, axis=1), np.stack(yaws, axis=1)
-    else:
-        position, yaw = np.empty((n, 0, 3, 2)), np.empty((n, 0, 3))
-    clock = np.arange(position.shape[1]) * config.control_period
-    return StagHuntEpisodes(
-        env.committed.copy(), success, reward, steps, env.arrival_step.copy(), clock, position, yaw
-    )
+    def outcome(self) -> dict[str, np.ndarray]:
+        """End-of-game facts: each agent's commitment and the control step it committed in."""
+        return {"committed": self.committed.copy(), "arrival_step": self.arrival_step.copy()}
 
 
 # scripted policies ----------------------------------------------------------------------------
@@ -421,13 +366,13 @@ def heading_to(goals: np.ndarray, xy: np.ndarray, targets: np.ndarray) -> np.nda
     return np.arctan2(delta[..., 1], delta[..., 0])
 
 
-def follow(config: StagHuntConfig, targets: np.ndarray) -> HeadingPolicy:
-    """A heading policy that sends each agent straight to its fixed target (n, 3) codes."""
+def follow(config: StagHuntConfig, targets: np.ndarray) -> Policy:
+    """A ``policy(env)`` that sends each agent straight to its fixed target (n, 3) codes."""
     goals = config.goals()
     targets = np.asarray(targets, dtype=np.int64)
 
-    def policy(xy: np.ndarray, steps: np.ndarray) -> np.ndarray:
-        return heading_to(goals, xy, targets)
+    def policy(env: StagHuntBatch) -> np.ndarray:
+        return heading_to(goals, env.agent_xy(), targets)
 
     return policy
 
@@ -458,9 +403,124 @@ def all_berries(config: StagHuntConfig, starts: np.ndarray) -> np.ndarray:
     return np.full(np.asarray(starts).shape[:2], BERRIES)
 
 
+def scripted(
+    choose: Callable[[StagHuntConfig, np.ndarray], np.ndarray],
+) -> Callable[[StagHuntConfig], Policy]:
+    """A policy factory from a target rule ``choose(config, xy (n, 3, 2)) -> codes (n, 3)``.
+
+    Each game's targets are chosen from where the agents stand when it starts (step 0), then
+    followed straight; a fresh policy per call, since it keeps the targets per environment.
+    """
+
+    def factory(config: StagHuntConfig) -> Policy:
+        goals = config.goals()
+        state: dict[str, np.ndarray] = {}
+
+        def policy(env: StagHuntBatch) -> np.ndarray:
+            xy = env.agent_xy()
+            fresh = env.steps == 0
+            if "targets" not in state or len(state["targets"]) != len(xy):
+                state["targets"] = choose(config, xy)
+            elif np.count_nonzero(fresh):
+                state["targets"][fresh] = choose(config, xy[fresh])
+            return heading_to(goals, xy, state["targets"])
+
+        return policy
+
+    return factory
+
+
 SCRIPTED = {
     "nearest_two_hunt": nearest_two_hunt,
     "nearest_goal": nearest_goal,
     "all_stag": all_stag,
     "all_berries": all_berries,
 }
+
+
+# the selfish policy (the altruism counterfactual) ---------------------------------------------
+#: An agent slower than this fraction of ``speed`` is at rest: its velocity shows no goal.
+AT_REST = 0.1
+#: ``steer(xy (n, 3, 2), targets (n, 3) codes) -> heading (n, 3)``: how targets become headings.
+Steer = Callable[[np.ndarray, np.ndarray], np.ndarray]
+
+
+def headed_for(env: StagHuntBatch, first_guess: int = STAG) -> np.ndarray:
+    """(n, 3) where each agent is headed (STAG or BERRIES), as another agent can tell.
+
+    Nothing but positions and velocities is used (there is no communication): a committed agent
+    is headed for its commitment; a moving one (faster than ``AT_REST * speed``) for the goal it
+    approaches fastest (the larger component of its velocity along the bearing to the goal;
+    equal components: the stag); one at rest, as every agent is at the first decision, for
+    ``first_guess``.
+    """
+    cfg = env.config
+    xy, vel = env.agent_xy(), env.agent_vel()
+    bearing = env.goals - xy[:, :, None]  # (n, 3, goal, 2)
+    bearing /= np.maximum(np.linalg.norm(bearing, axis=-1, keepdims=True), 1e-12)
+    approach = (vel[:, :, None] * bearing).sum(axis=-1)  # (n, 3, goal) m/s towards each goal
+    moving_for = np.where(approach[..., 0] >= approach[..., 1], STAG, BERRIES)
+    moving = np.hypot(vel[..., 0], vel[..., 1]) > AT_REST * cfg.speed
+    guess = np.where(moving, moving_for, first_guess)
+    return np.where(env.committed != NONE, env.committed, guess)
+
+
+def own_payoffs(config: StagHuntConfig, headed: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(stag, berries) R_ind (n, 3) each agent would get if the *others* end where ``headed``
+    (n, 3) says: the stag shared with the others headed for it (or -2 alone), or the berries."""
+    others = (headed == STAG).sum(axis=1, keepdims=True) - (headed == STAG)
+    hunters = others + 1
+    stag = np.where(
+        hunters >= config.min_hunters,
+        config.stag_value / hunters,
+        config.lone_hunter_value,
+    )
+    return stag, np.full(headed.shape, float(config.berries_value))
+
+
+def best_goal(config: StagHuntConfig, headed: np.ndarray, current: np.ndarray) -> np.ndarray:
+    """(n, 3) codes: the goal with the higher own payoff given ``headed``; a tie keeps
+    ``current`` (the agent's present target)."""
+    stag, berries = own_payoffs(config, headed)
+    return np.where(stag > berries, STAG, np.where(stag < berries, BERRIES, current))
+
+
+def best_response(first_guess: int = STAG, steer: Steer | None = None) -> Callable[..., Policy]:
+    """The selfish policy: at each decision, the goal with the higher own payoff, given where
+    the others are headed.
+
+    It decides when the HLPs do (every ``decision_period``, from t = 0) and only for agents that
+    have not committed; between decisions it holds its target. "Where the others are headed" is
+    :func:`headed_for`: commitments, else the goal each agent's velocity approaches fastest.
+    At the first decision nobody has moved yet, so every other agent is taken to head for
+    ``first_guess``, by default the stag: the richer prize, which each agent's payoff alone
+    points at before anyone coordinates (and where an untrained HLP, output 0, sends everyone).
+    A tie in payoff keeps the agent's target (at the first decision: ``first_guess``). With the
+    SPEC's payoffs (10 / k against 4) the best response is the stag exactly when one other agent
+    is headed there (5 > 4); with two (10/3 < 4) or none (-2 < 4) it is the berries.
+
+    ``steer`` turns targets into headings (default: straight at the goal; a learned policy's
+    counterfactual passes its own low-level policies, so only the choice of goal changes).
+    """
+
+    def factory(config: StagHuntConfig) -> Policy:
+        goals = config.goals()
+        drive = steer or (lambda xy, targets: heading_to(goals, xy, targets))
+        state: dict[str, np.ndarray] = {}
+
+        def policy(env: StagHuntBatch) -> np.ndarray:
+            xy = env.agent_xy()
+            if "targets" not in state or len(state["targets"]) != len(xy):
+                state["targets"] = np.full(xy.shape[:2], first_guess, dtype=np.int64)
+            deciding = env.steps % config.decision_steps == 0
+            if np.count_nonzero(deciding):
+                targets = state["targets"]
+                targets[env.steps == 0] = first_guess  # a new game: no target yet
+                choice = best_goal(config, headed_for(env, first_guess), targets)
+                free = env.committed == NONE
+                state["targets"] = np.where(deciding[:, None] & free, choice, targets)
+            return drive(xy, state["targets"])
+
+        return policy
+
+    return factory

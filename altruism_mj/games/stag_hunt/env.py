@@ -8,8 +8,7 @@ import numpy as np
 from gymnasium import spaces
 
 from altruism_mj.envs.base import BatchOfOneEnv
-from altruism_mj.games.stag_hunt import AGENTS, REWARD_TERMS, StagHuntBatch, StagHuntConfig
-from altruism_mj.games.stag_hunt.testset import stag_hunt_tests
+from altruism_mj.games.stag_hunt import AGENTS
 
 
 class StagHuntEnv(BatchOfOneEnv):
@@ -27,7 +26,9 @@ class StagHuntEnv(BatchOfOneEnv):
     **Rewards** (terminal only): R_i = w R_ind + (1 − w) R_team with R_ind the stag share
     (10 split among ≥ 2 hunters), −2 for a lone hunter, 4 for berries, 0 uncommitted.
     ``infos[agent]`` holds ``stag_share``, ``lone_hunter``, ``berries``, ``team`` (they sum
-    exactly to the reward), ``committed`` (0 none, 1 stag, 2 berries) and ``success``.
+    exactly to the reward), ``committed`` (0 none, 1 stag, 2 berries), ``success`` and
+    ``individual``, the agent's R_ind paid in the step (its payoff in the last step, 0 before);
+    summed over an episode it is the agent's R_ind (:mod:`altruism_mj.altruism`).
 
     **Episode end**: terminated when every agent has committed (arrived within
     ``capture_radius`` of a goal); truncated at 30 s. Both pay the terminal rewards.
@@ -44,12 +45,7 @@ class StagHuntEnv(BatchOfOneEnv):
 
     metadata: ClassVar[dict[str, Any]] = {**BatchOfOneEnv.metadata, "name": "stag_hunt_v0"}
 
-    env_id = "stag_hunt-v0"
-    config_class = StagHuntConfig
-    batch_class = StagHuntBatch
-    agent_names = AGENTS
-    test_starts = staticmethod(stag_hunt_tests)
-    start_shape = (3, 2)
+    game = "stag_hunt"
 
     def _spaces(self) -> tuple[spaces.Space, spaces.Space, spaces.Box]:
         size = self.config.field_size
@@ -62,25 +58,12 @@ class StagHuntEnv(BatchOfOneEnv):
         obs = np.clip(self._batch.observations()[0], 0.0, self.config.field_size)
         return {a: obs.copy() for a in AGENTS}
 
-    def step(self, actions: dict[str, Any]):
-        if not self.agents:
-            raise RuntimeError("step() called on a finished episode; call reset() first")
-        heading = np.array([[float(np.asarray(actions[a]).reshape(-1)[0]) for a in AGENTS]])
-        result = self._batch.step(heading)
+    def _action(self, actions: dict[str, Any]) -> np.ndarray:
+        return np.array([[float(np.asarray(actions[a]).reshape(-1)[0]) for a in AGENTS]])
+
+    def _agent_infos(self, result: Any) -> list[dict[str, Any]]:
         committed = self._batch.committed[0]
-        rewards = {a: float(result.reward[0, i]) for i, a in enumerate(AGENTS)}
-        infos = {
-            a: {
-                **{t: float(result.terms[t][0, i]) for t in REWARD_TERMS},
-                "committed": int(committed[i]),
-                "success": bool(result.success[0]),
-            }
-            for i, a in enumerate(AGENTS)
-        }
-        terminations, truncations = self._finish(
-            bool(result.terminated[0]), bool(result.truncated[0])
-        )
-        return self._observations(), rewards, terminations, truncations, infos
+        return [{"committed": int(committed[i])} for i in range(len(AGENTS))]
 
     def state(self) -> np.ndarray:
         xy = np.clip(self._batch.observations()[0], 0.0, self.config.field_size)

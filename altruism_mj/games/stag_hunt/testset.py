@@ -39,11 +39,11 @@ def generate_stag_hunt(
     rng = np.random.default_rng(seed)
     quota = {3: count // 3, 1: count // 3, 0: count - 2 * (count // 3)}
     starts = []
-    for case in STAG_HUNT_FIXED:
-        quota[int((nearest_goal(config, np.array(case)[None]) == STAG).sum())] -= 1
-        starts.append([list(p) for p in case])
+    for fixed in STAG_HUNT_FIXED:
+        quota[int((nearest_goal(config, np.array(fixed)[None]) == STAG).sum())] -= 1
+        starts.append([list(p) for p in fixed])
     while len(starts) < count:
-        case = np.round(rng.uniform(0.0, config.field_size, size=(3, 2)), 3)
+        case: np.ndarray = np.round(rng.uniform(0.0, config.field_size, size=(3, 2)), 3)
         near = np.linalg.norm(case[:, None] - goals, axis=-1).min() < config.start_clearance
         stratum = int((nearest_goal(config, case[None]) == STAG).sum())
         if near or quota.get(stratum, 0) <= 0:

@@ -4,14 +4,9 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt
-import numpy as np
-
 from altruism_mj.games.hallway import AGENTS
 from altruism_mj.scene import AGENT_COLORS
+from training.run.plots import new_figure, save_figure
 
 
 def plot_test_game(exp, rollout, test: int, out_dir: Path, run: int = 0) -> list[str]:
@@ -26,7 +21,8 @@ def plot_test_game(exp, rollout, test: int, out_dir: Path, run: int = 0) -> list
         ("position", position, "position along the hall x (m)"),
         ("velocity", velocity, "velocity (m/s)"),
     ):
-        fig, ax = plt.subplots(figsize=(6.4, 4.0), dpi=120)
+        fig = new_figure((6.4, 4.0))
+        ax = fig.add_subplot()
         for a, agent in enumerate(AGENTS):
             ax.plot(t, values[:, a], color=AGENT_COLORS[a][:3], label=agent, linewidth=2)
         if name == "position":
@@ -38,36 +34,5 @@ def plot_test_game(exp, rollout, test: int, out_dir: Path, run: int = 0) -> list
         ax.set_title(f"Hallway test game {test} ({outcome})")
         ax.grid(alpha=0.3)
         ax.legend()
-        fig.tight_layout()
-        path = out_dir / f"test_{test}_{name}.png"
-        fig.savefig(path)
-        plt.close(fig)
-        written.append(str(path))
+        written.append(save_figure(fig, out_dir / f"test_{test}_{name}.png"))
     return written
-
-
-def plot_training_curve(
-    together: np.ndarray, out_path: Path, window: int = 100, outcome: str = "finished together"
-) -> str:
-    """Rate of the game's good outcome during training (moving average), one line per run."""
-    fig, ax = plt.subplots(figsize=(6.4, 4.0), dpi=120)
-    window = max(1, min(window, together.shape[1]))
-    kernel = np.ones(window) / window
-    for r, row in enumerate(together.astype(float)):
-        smooth = np.convolve(row, kernel, mode="valid")
-        ax.plot(
-            np.arange(window, len(row) + 1),
-            smooth,
-            linewidth=1,
-            label=f"run {r}" if r < 8 else None,
-        )
-    ax.set_xlabel("training episode")
-    ax.set_ylabel(f"{outcome} (moving mean over {window})")
-    ax.set_ylim(-0.02, 1.02)
-    ax.grid(alpha=0.3)
-    if together.shape[0] <= 8:
-        ax.legend()
-    fig.tight_layout()
-    fig.savefig(out_path)
-    plt.close(fig)
-    return str(out_path)

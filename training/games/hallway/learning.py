@@ -15,12 +15,15 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from altruism_mj.config import setting
-from altruism_mj.games.hallway import AGENTS, HallwayBatch, HallwayConfig, play
+from altruism_mj.contract import Policy
+from altruism_mj.games.hallway import HallwayBatch, HallwayConfig
 from altruism_mj.games.hallway.testset import HALLWAY_VERSION, hallway_tests
+from altruism_mj.play import play
 from training.config import GAConfig, RepeatConfig, TrainConfig
+from training.learners.discount import per_learning_step
 from training.learners.facl import FACL, check_finite
 from training.learners.fuzzy import FuzzyGrid
-from training.learners.trained import TrainedBatch
+from training.learners.trained import TrainedBatch, genes_arrays
 
 GENES = ("gamma_sharon", "gamma_diana", "w", "sigma")
 NOISE_BLOCK = 512  # control steps of noise drawn per run at a time
@@ -41,6 +44,13 @@ class HallwayLearner:
         (-5.0, 5.0), "partner-minus-own position input range, m"
     )
     force_limit: float = setting(3.0, "actor output limit, N (SPEC: 3)", lo=0.0, lo_open=True)
+    gamma_step: float | None = setting(
+        None,
+        "seconds the gamma genes are stated per (the reference's hallway: 0.001, one iteration);"
+        " unset: per learning step. The learner uses gamma ** (learning step / gamma_step)",
+        lo=0.0,
+        lo_open=True,
+    )
 
     def ranges(self) -> list[tuple[float, float]]:
         return [self.position_range, self.velocity_range, self.relative_range, self.velocity_range]
@@ -73,12 +83,13 @@ class TrainedHallway(TrainedBatch):
     """The hallway: actor and critic (runs, 2, n_rules), one FACL per agent."""
 
 
+def learning_step(exp: HallwayExperiment) -> float:
+    """Seconds between two learning steps: each FACL updates every control period."""
+    return exp.game.control_period
+
+
 def make_grid(learner: HallwayLearner) -> FuzzyGrid:
     return FuzzyGrid(learner.ranges(), learner.mfs)
-
-
-def _genes_arrays(genes: Sequence[dict[str, float]]) -> dict[str, np.ndarray]:
-    return {g: np.array([float(m[g]) for m in genes]) for g in GENES}
 
 
 def train(
@@ -94,7 +105,7 @@ def train(
     start_time = time.perf_counter()
     runs = len(genes)
     episodes = exp.train.episodes
-    g = _genes_arrays(genes)
+    g = genes_arrays(genes, GENES)
     env = HallwayBatch(runs, exp.game, nthread=exp.train.threads)
     env.w = g["w"].copy()
     grid = make_grid(exp.learner)
@@ -102,7 +113,11 @@ def train(
     facl = FACL(
         grid,
         2 * runs,
-        gamma=np.stack([g["gamma_sharon"], g["gamma_diana"]], axis=1).ravel(),
+        gamma=per_learning_step(
+            np.stack([g["gamma_sharon"], g["gamma_diana"]], axis=1).ravel(),
+            exp.learner.gamma_step,
+            learning_step(exp),
+        ),
         sigma=np.repeat(g["sigma"], 2),
         alpha=exp.learner.alpha,
         beta=exp.learner.beta,
@@ -114,7 +129,7 @@ def train(
     noise_pos = NOISE_BLOCK
 
     episode = np.zeros(runs, dtype=np.int64)
-    together = np.zeros((runs, episodes), dtype=bool)
+    success = np.zeros((runs, episodes), dtype=bool)
     episode_steps = np.zeros((runs, episodes), dtype=np.int64)
     active = np.ones(runs, dtype=bool)
     n_active = runs
@@ -168,7 +183,7 @@ def train(
 
         if any_done:
             finished = np.flatnonzero(done)
-            together[finished, episode[finished]] = step.together[finished]
+            success[finished, episode[finished]] = step.success[finished]
             episode_steps[finished, episode[finished]] = env.steps[finished]
             episode[finished] += 1
             if progress is not None:
@@ -191,7 +206,7 @@ def train(
         actor=facl.actor.reshape(runs, 2, -1).copy(),
         critic=facl.critic.reshape(runs, 2, -1).copy(),
         genes=[dict(m) for m in genes],
-        together=together,
+        success=success,
         episode_steps=episode_steps,
         env_steps=env_steps,
         wall_seconds=time.perf_counter() - start_time,
@@ -216,15 +231,15 @@ class HallwayRollout:
     steps: np.ndarray  # (runs, n_tests) control steps taken
 
 
-def greedy_policy(exp: HallwayExperiment, actor: np.ndarray):
-    """The noise-free policy of ``actor`` (n_envs, 2, n_rules), one row of weights per env."""
+def greedy_policy(exp: HallwayExperiment, actor: np.ndarray) -> Policy:
+    """The noise-free ``policy(env)`` of ``actor`` (n_envs, 2, n_rules), one row per env."""
     grid = make_grid(exp.learner)
     limit = exp.learner.force_limit
     flat_weights = np.ascontiguousarray(actor).reshape(-1)
     offsets = (np.arange(actor.shape[0] * 2) * grid.n_rules)[:, None]
 
-    def policy(obs: np.ndarray) -> np.ndarray:
-        index, strength = grid.fire(obs.reshape(-1, 4))
+    def policy(env: HallwayBatch) -> np.ndarray:
+        index, strength = grid.fire(env.observations().reshape(-1, 4))
         u = (flat_weights[index + offsets] * strength).sum(axis=1)
         return np.clip(u, -limit, limit).reshape(-1, 2)
 
@@ -241,16 +256,23 @@ def evaluate(
     runs, n_tests = actor.shape[0], len(starts)
     policy = greedy_policy(exp, np.repeat(actor, n_tests, axis=0))
     played = play(
-        exp.game, np.tile(starts, (runs, 1)), policy, record=record, nthread=exp.train.threads
+        HallwayBatch,
+        exp.game,
+        np.tile(starts, (runs, 1)),
+        policy,
+        record=record,
+        nthread=exp.train.threads,
     )
-    shape = (runs, n_tests, played.position.shape[1], 2)
+    n_steps = len(played.time)
+    shape = (runs, n_tests, n_steps, 2)
+    empty = np.empty((runs * n_tests, 0, 2))
+    names = ("position", "velocity", "force")
+    trace = {k: played.trace.get(k, empty).reshape(shape) for k in names}
     return HallwayRollout(
-        passed=played.together.reshape(runs, n_tests),
+        passed=played.success.reshape(runs, n_tests),
         time=played.time,
-        position=played.position.reshape(shape),
-        velocity=played.velocity.reshape(shape),
-        force=played.force.reshape(shape),
         steps=played.steps.reshape(runs, n_tests),
+        **trace,
     )
 
 
@@ -264,9 +286,5 @@ def replay(exp: HallwayExperiment, rollout: HallwayRollout, test: int, run: int 
     return env.sim.model, rollout.time[keep], qpos
 
 
-def fitness(rollout: HallwayRollout) -> np.ndarray:
-    """Fraction of test games passed, per run."""
-    return rollout.passed.mean(axis=1)
-
-
-__all__ = ["AGENTS", "GENES", "HallwayExperiment", "TrainedHallway", "evaluate", "fitness", "train"]
+#: the experiment type of this game (``GameLearning.from_module`` reads it)
+EXPERIMENT = HallwayExperiment

@@ -4,15 +4,13 @@ stop/go decisions over time."""
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt
 import numpy as np
 
 from altruism_mj.games.room import AGENTS, DOOR, EXIT_Y, ROOM
 from altruism_mj.scene import AGENT_COLORS
+from training.run.plots import new_axes, new_figure, played, save_field_figure, save_figure
 
 
 def _fate(rollout, run: int, test: int, robot: int) -> str:
@@ -32,8 +30,9 @@ def plot_paths(exp, rollout, test: int, path: Path, run: int = 0) -> str:
     position = rollout.position[run, test]
     go = rollout.go[run, test]
     half = exp.game.door_width / 2.0
-    fig, ax = plt.subplots(figsize=(6.0, 6.6), dpi=120)
-    wall = dict(color="0.35", linewidth=4, solid_capstyle="butt")
+    fig = new_figure((6.0, 6.6))
+    ax = fig.add_subplot()
+    wall: dict[str, Any] = {"color": "0.35", "linewidth": 4, "solid_capstyle": "butt"}
     ax.plot([0, 0, ROOM, ROOM], [ROOM, 0, 0, ROOM], **wall)
     ax.plot([0, DOOR[0] - half], [ROOM, ROOM], **wall)
     ax.plot([DOOR[0] + half, ROOM], [ROOM, ROOM], **wall)
@@ -56,24 +55,15 @@ def plot_paths(exp, rollout, test: int, path: Path, run: int = 0) -> str:
     ax.set_xlim(-0.5, ROOM + 0.5)
     ax.set_ylim(-0.5, ROOM + 1.2)
     ax.set_aspect("equal")
-    ax.set_xlabel("x (m)")
-    ax.set_ylabel("y (m)")
-    ax.set_title(_title(rollout, run, test), fontsize=9)
-    ax.grid(alpha=0.3)
-    ax.legend(loc="lower right", fontsize=7, title="dots: stopped", title_fontsize=7)
-    fig.tight_layout()
-    fig.savefig(path)
-    plt.close(fig)
-    return str(path)
+    legend = {"loc": "lower right", "fontsize": 7, "title": "dots: stopped", "title_fontsize": 7}
+    return save_field_figure(fig, ax, path, _title(rollout, run, test), legend)
 
 
 def plot_decisions(exp, rollout, test: int, path: Path, run: int = 0) -> str:
     """Stop/go of each robot against time (one lane per robot), until it leaves the game."""
-    played = int(rollout.steps[run, test]) + 1
-    go = rollout.go[run, test][:played]
-    t = rollout.time[:played]
+    t, go = played(rollout, "go", run, test)
     dt = exp.game.control_period
-    fig, ax = plt.subplots(figsize=(6.4, 3.4), dpi=120)
+    fig, ax = new_axes((6.4, 3.4))
     for r in range(len(AGENTS)):
         colour = AGENT_COLORS[r][:3]
         for value, alpha in ((1.0, 0.9), (0.0, 0.25)):
@@ -88,16 +78,13 @@ def plot_decisions(exp, rollout, test: int, path: Path, run: int = 0) -> str:
     ax.set_xlim(0.0, max(float(t[-1]) * 1.18, exp.game.decision_period))
     ax.set_xlabel("time (s)  (dark: go, light: stop, grid: decisions)")
     ax.set_title(_title(rollout, run, test), fontsize=9)
-    fig.tight_layout()
-    fig.savefig(path)
-    plt.close(fig)
-    return str(path)
+    return save_figure(fig, path)
 
 
 def plot_test_game(exp, rollout, test: int, out_dir: Path, run: int = 0) -> list[str]:
     """Write ``test_<K>_paths.png``, ``test_<K>_decisions.png`` and ``test_<K>_frames.png``."""
     from training.games.room.learning import replay
-    from training.run.frames import frames_strip
+    from training.run.plots import frames_strip
 
     out_dir = Path(out_dir)
     model, times, qpos = replay(exp, rollout, test, run)

@@ -1,3 +1,8 @@
-"""The stag_hunt learning side: experiment, trainer, evaluator and figures."""
+"""Markov Stag Hunt, learning side: one HLP per hunter over cached "to stag" and "to berries"
+LLPs (``learning.py``); paths and HLP outputs are its figures. Entry point: ``LEARNING``."""
 
-from training.games.stag_hunt.learning import *  # noqa: F403
+from training.games import GameLearning
+from training.games.stag_hunt import figures, learning
+
+OUTCOME = "two on the stag, one on berries"
+LEARNING = GameLearning.from_module("stag_hunt", learning, figures, outcome=OUTCOME)

@@ -5,14 +5,12 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt
 import numpy as np
+from matplotlib.patches import Circle, Rectangle
 
 from altruism_mj.games.stag_hunt import AGENTS, BERRIES, GOALS, STAG
 from altruism_mj.scene import AGENT_COLORS
+from training.run.plots import new_axes, new_figure, played, save_field_figure, save_figure
 
 _GOAL_STYLE = {"stag": ("#8c5a2b", "^"), "berries": ("#b3105a", "o")}
 _COMMIT_NAME = {STAG: "stag", BERRIES: "berries"}
@@ -33,48 +31,39 @@ def plot_paths(exp, rollout, test: int, path: Path, run: int = 0) -> str:
     """Each agent's path on the field, stag and berries marked with their capture discs."""
     game = exp.game
     position = rollout.position[run, test]
-    fig, ax = plt.subplots(figsize=(6.0, 6.0), dpi=120)
-    ax.add_patch(
-        plt.Rectangle((0, 0), game.field_size, game.field_size, fill=False, color="0.5", lw=1)
-    )
+    fig = new_figure((6.0, 6.0))
+    ax = fig.add_subplot()
+    ax.add_patch(Rectangle((0, 0), game.field_size, game.field_size, fill=False, color="0.5", lw=1))
     for goal in GOALS:
         colour, marker = _GOAL_STYLE[goal]
         x, y = getattr(game, goal)
-        ax.add_patch(plt.Circle((x, y), game.capture_radius, color=colour, alpha=0.25))
+        ax.add_patch(Circle((x, y), game.capture_radius, color=colour, alpha=0.25))
         ax.plot(x, y, marker=marker, color=colour, markersize=12, linestyle="none", label=goal)
     for a, agent in enumerate(AGENTS):
-        colour = AGENT_COLORS[a][:3]
+        rgb = AGENT_COLORS[a][:3]
         xy = position[:, a]
         xy = xy[~np.isnan(xy[:, 0])]
         # agents often share a start and a path: thinner lines on top keep all three visible
         ax.plot(
-            xy[:, 0], xy[:, 1], color=colour, linewidth=_WIDTHS[a], linestyle=_DASHES[a],
+            xy[:, 0], xy[:, 1], color=rgb, linewidth=_WIDTHS[a], linestyle=_DASHES[a],
             label=agent,
         )  # fmt: skip
-        ax.plot(xy[0, 0], xy[0, 1], marker="s", color=colour, markersize=7)
-        ax.plot(xy[-1, 0], xy[-1, 1], marker="X", color=colour, markersize=9)
+        ax.plot(xy[0, 0], xy[0, 1], marker="s", color=rgb, markersize=7)
+        ax.plot(xy[-1, 0], xy[-1, 1], marker="X", color=rgb, markersize=9)
     margin = 0.04 * game.field_size
     ax.set_xlim(-margin, game.field_size + margin)
     ax.set_ylim(-margin, game.field_size + margin)
     ax.set_aspect("equal")
-    ax.set_xlabel("x (m)")
-    ax.set_ylabel("y (m)")
-    ax.set_title(f"Stag hunt test {test}: {_outcome(rollout, run, test)}", fontsize=9)
-    ax.grid(alpha=0.3)
-    ax.legend(loc="best", fontsize=8, title="square: start, cross: end", title_fontsize=7)
-    fig.tight_layout()
-    fig.savefig(path)
-    plt.close(fig)
-    return str(path)
+    legend = {"fontsize": 8, "title": "square: start, cross: end", "title_fontsize": 7}
+    title = f"Stag hunt test {test}: {_outcome(rollout, run, test)}"
+    return save_field_figure(fig, ax, path, title, legend)
 
 
 def plot_hlp_output(exp, rollout, test: int, path: Path, run: int = 0) -> str:
     """Each agent's HLP output against time (held between decisions) until it commits."""
-    played = int(rollout.steps[run, test]) + 1
-    output = rollout.hlp_output[run, test][:played]
-    t = rollout.time[:played]
+    t, output = played(rollout, "hlp_output", run, test)
     limit = exp.learner.output_limit
-    fig, ax = plt.subplots(figsize=(6.4, 4.0), dpi=120)
+    fig, ax = new_axes((6.4, 4.0))
     ax.axhspan(0, limit * 1.05, color=_GOAL_STYLE["berries"][0], alpha=0.07)
     ax.axhspan(-limit * 1.05, 0, color=_GOAL_STYLE["stag"][0], alpha=0.07)
     ax.axhline(0.0, color="0.3", linewidth=1)
@@ -92,10 +81,7 @@ def plot_hlp_output(exp, rollout, test: int, path: Path, run: int = 0) -> str:
     ax.set_title(f"Stag hunt test {test}: {_outcome(rollout, run, test)}", fontsize=9)
     ax.grid(alpha=0.3)
     ax.legend()
-    fig.tight_layout()
-    fig.savefig(path)
-    plt.close(fig)
-    return str(path)
+    return save_figure(fig, path)
 
 
 def plot_test_game(exp, rollout, test: int, out_dir: Path, run: int = 0) -> list[str]:

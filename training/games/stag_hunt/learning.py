@@ -7,63 +7,51 @@ all three agents (6 inputs, 4 MFs each, 4096 rules) and its output picks an LLP 
 the berries, zero or negative the stag. The HLP's reward is the game's terminal reward, paid to the
 decision that was open when the episode ended; its discount applies per decision.
 
-A batch holds R runs (GA members or repeat seeds), each playing ``learner.games_per_run`` games
-side by side that all update the run's three HLPs. Learners are laid out run-major,
-learner = 3 * run + agent; environment e belongs to run e // games_per_run. Each run draws its
-training starts and exploration noise from its own stream, so its result depends only on its
-genes and seed, never on which other runs share the batch.
+The training loop is :func:`training.learners.hierarchical_trainer.train_hierarchical`; this
+module says what is the stag hunt's (:class:`StagHuntTask`). A run has three HLPs, one per agent,
+so learners are laid out run-major, learner = 3 * run + agent.
 """
 
 from __future__ import annotations
 
-import hashlib
-import time
-from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
-from altruism_mj.config import setting, to_dict
+from altruism_mj.config import setting
+from altruism_mj.contract import Policy
 from altruism_mj.games.stag_hunt import (
-    AGENTS,
+    BERRIES,
     GOALS,
     NONE,
+    STAG,
     StagHuntBatch,
     StagHuntConfig,
-    play,
+    Steer,
+    best_response,
 )
 from altruism_mj.games.stag_hunt.testset import STAG_HUNT_VERSION, stag_hunt_tests
-from altruism_mj.models import model_path
-from training.config import GAConfig, RepeatConfig, TrainConfig
+from training.learners import hierarchical, hierarchical_trainer
 from training.learners.fuzzy import FuzzyGrid
-from training.learners.hierarchical import (
-    HighLevelPolicy,
-    LLPConfig,
-    LowLevelPolicies,
-    SlotFACL,
-    load_or_train_llps,
+from training.learners.hierarchical import LLPTask, LowLevelPolicies, game_llps
+from training.learners.hierarchical_trainer import (
+    HierarchicalExperiment,
+    HierarchicalTask,
+    HLPLearner,
 )
-from training.learners.trained import TrainedBatch
 
 GENES = ("gamma_nora", "gamma_jean", "gamma_ivan", "w", "sigma")
-NOISE_BLOCK = 256  # control steps of noise drawn per run at a time
 STAG_LLP, BERRIES_LLP = 0, 1  # rows of the LLP table, in the order of GOALS
-
-
-@dataclass(frozen=True)
-class StagHuntLearner:
-    """Each agent's high-level FACL, and the low-level policies it chooses between."""
-
-    mfs: int = setting(4, "HLP membership functions per input (SPEC: 4, so 4^6 = 4096 rules)", lo=2)
-    alpha: float = setting(0.1, "HLP critic learning rate (SPEC: 0.1)", lo=0.0)
-    beta: float = setting(0.05, "HLP actor learning rate (SPEC: 0.05)", lo=0.0)
-    output_limit: float = setting(
-        1.0, "HLP output limits +-this; the sign picks the LLP", lo=0.0, lo_open=True
-    )
-    games_per_run: int = setting(
-        8, "games each run plays side by side, all updating the run's HLPs", lo=1
-    )
-    llp: LLPConfig = field(default_factory=LLPConfig)
+#: the game config fields that change the LLPs (with the robot): physics, speed, field
+LLP_FIELDS = (
+    "timestep",
+    "control_period",
+    "max_episode_seconds",
+    "field_size",
+    "speed",
+    "capture_radius",
+    "start_clearance",
+)
 
 
 @dataclass(frozen=True)
@@ -78,41 +66,23 @@ class StagHuntHyper:
 
 
 @dataclass(frozen=True)
-class StagHuntExperiment:
+class StagHuntLearner(HLPLearner):
+    """Each agent's high-level FACL, and the low-level policies it chooses between (the
+    defaults of :class:`HLPLearner` are the stag hunt's)."""
+
+
+@dataclass(frozen=True)
+class StagHuntExperiment(
+    HierarchicalExperiment[StagHuntConfig, StagHuntLearner, StagHuntHyper],
+    test_version=STAG_HUNT_VERSION,
+):
     """Everything one stag hunt experiment needs; read from configs/stag_hunt/*.toml."""
-
-    game: StagHuntConfig = field(default_factory=StagHuntConfig)
-    learner: StagHuntLearner = field(default_factory=StagHuntLearner)
-    hyper: StagHuntHyper = field(default_factory=StagHuntHyper)
-    train: TrainConfig = field(default_factory=TrainConfig)
-    ga: GAConfig = field(default_factory=lambda: GAConfig(genes={g: (0.0, 1.0) for g in GENES}))
-    repeat: RepeatConfig = field(default_factory=RepeatConfig)
-    test_version: int = setting(STAG_HUNT_VERSION, "version of the fixed test set", lo=1)
-
-
-class TrainedStagHunt(TrainedBatch):
-    """The stag hunt: HLP actor and critic (runs, 3, n_rules)."""
 
 
 # low-level policies ---------------------------------------------------------------------------
-_LLP_MEMO: dict[tuple[StagHuntConfig, LLPConfig], LowLevelPolicies] = {}
-
-
 def llp_context(game: StagHuntConfig) -> dict:
     """What about the game changes the LLPs: physics, robot (file content), speed, field."""
-    robot = model_path("robots", game.robot)
-    keep = (
-        "timestep",
-        "control_period",
-        "max_episode_seconds",
-        "field_size",
-        "speed",
-        "capture_radius",
-        "start_clearance",
-    )
-    context = {k: v for k, v in to_dict(game).items() if k in keep}
-    context["robot"] = hashlib.sha256(robot.read_bytes()).hexdigest()[:16]
-    return context
+    return hierarchical.llp_context(game, LLP_FIELDS)
 
 
 def field_ranges(game: StagHuntConfig, n: int) -> list[tuple[float, float]]:
@@ -121,26 +91,20 @@ def field_ranges(game: StagHuntConfig, n: int) -> list[tuple[float, float]]:
 
 def low_level_policies(exp: StagHuntExperiment) -> LowLevelPolicies:
     """The "to stag" and "to berries" LLPs for this game: memoised, cached on disk, or trained."""
-    key = (exp.game, exp.learner.llp)
-    if key not in _LLP_MEMO:
-        game = exp.game
+    game = exp.game
 
-        def make_mover(n: int) -> StagHuntBatch:
-            return StagHuntBatch(n, game, nthread=exp.train.threads)
-
-        sampler = StagHuntBatch(1, game)
-        _LLP_MEMO[key] = load_or_train_llps(
-            exp.learner.llp,
-            GOALS,
-            game.goals(),
-            make_mover,
-            sampler.sample_starts,
-            field_ranges(game, 2),
-            game.capture_radius,
-            game.max_steps,
-            llp_context(game),
+    def llp_task() -> LLPTask:
+        return LLPTask(
+            names=GOALS,
+            goals=game.goals(),
+            radius=game.capture_radius,
+            ranges=field_ranges(game, 2),
+            make_mover=lambda n: StagHuntBatch(n, game, nthread=exp.train.threads),
+            sample_starts=StagHuntBatch(1, game).sample_starts,
+            context=llp_context(game),
         )
-    return _LLP_MEMO[key]
+
+    return game_llps(game, exp.learner.llp, llp_task)
 
 
 # training -------------------------------------------------------------------------------------
@@ -148,110 +112,37 @@ def make_grid(exp: StagHuntExperiment) -> FuzzyGrid:
     return FuzzyGrid(field_ranges(exp.game, 6), exp.learner.mfs)
 
 
-def _genes_arrays(genes: Sequence[dict[str, float]]) -> dict[str, np.ndarray]:
-    return {g: np.array([float(m[g]) for m in genes]) for g in GENES}
-
-
 def choose_llp(output: np.ndarray) -> np.ndarray:
     """SPEC 2.2: a positive HLP output picks the berries, otherwise the stag."""
     return np.where(output > 0.0, BERRIES_LLP, STAG_LLP)
 
 
-def train(
-    exp: StagHuntExperiment,
-    genes: Sequence[dict[str, float]],
-    seeds: Sequence[np.random.SeedSequence],
-    progress: Callable[[int], None] | None = None,
-) -> TrainedStagHunt:
-    """Train ``len(genes)`` runs in one batch, each for ``exp.train.episodes`` episodes.
+def hlp_inputs(xy: np.ndarray) -> np.ndarray:
+    """(n_envs * 3, 6): every agent's HLP reads the x and y of all three, ``xy`` (n_envs, 3, 2)."""
+    return np.repeat(xy.reshape(len(xy), 6), 3, axis=0)
 
-    ``progress`` is called with the number of episodes finished since its last call.
-    """
-    start_time = time.perf_counter()
-    runs, episodes = len(genes), exp.train.episodes
-    per_run = min(exp.learner.games_per_run, episodes)
-    n_envs = runs * per_run
-    g = _genes_arrays(genes)
-    llps = low_level_policies(exp)
-    env = StagHuntBatch(n_envs, exp.game, nthread=exp.train.threads)
-    env.w = np.repeat(g["w"], per_run)
-    limit = exp.learner.output_limit
-    facl = SlotFACL(
+
+def task(exp: StagHuntExperiment) -> HierarchicalTask:
+    """The stag hunt's part of the hierarchical trainer: one HLP per agent, the uncommitted
+    agents decide, and the terminal reward is the only one (collected when a game ends)."""
+    return HierarchicalTask(
+        exp,
+        StagHuntBatch,
         make_grid(exp),
-        3 * runs,
-        gamma=np.stack([g["gamma_nora"], g["gamma_jean"], g["gamma_ivan"]], axis=1).ravel(),
-        sigma=np.repeat(g["sigma"], 3),
-        alpha=exp.learner.alpha,
-        beta=exp.learner.beta,
-        output_limits=(-limit, limit),
-    )
-    run_of_env = np.repeat(np.arange(runs), per_run)
-    hlp = HighLevelPolicy(facl, (3 * run_of_env[:, None] + np.arange(3)).ravel())
-    hlp.describe = lambda slots: "; ".join(
-        f"run {r} (genes {dict(genes[r])})"
-        for r in sorted({int(s) // (3 * per_run) for s in slots})
+        low_level_policies(exp),
+        slot_learner=np.arange(3),
+        gamma_genes=GENES[:3],
+        rewards_every_step=False,
+        free=lambda env: env.committed == NONE,
+        observe=lambda env: hlp_inputs(env.agent_xy()),
+        choose=lambda output: choose_llp(output).reshape(-1, 3),
+        heading=lambda llps, env, choice: llps.heading(choice, env.agent_xy()),
+        step=lambda env, heading, choice, ids: env.step(heading, ids),
     )
 
-    streams = [np.random.default_rng(s) for s in seeds]
-    starts = np.stack([env.sample_starts(rng, episodes) for rng in streams])  # (R, E, 3, 2)
-    noise = np.empty((runs, NOISE_BLOCK, per_run * 3))
-    noise_pos = NOISE_BLOCK
 
-    together = np.zeros((runs, episodes), dtype=bool)
-    episode_steps = np.zeros((runs, episodes), dtype=np.int64)
-    episode_of_env = np.tile(np.arange(per_run), runs)
-    next_start = np.full(runs, per_run)
-    live = np.ones(n_envs, dtype=bool)
-    env.reset(np.arange(n_envs), starts[run_of_env, episode_of_env])
-    choice = np.zeros((n_envs, 3), dtype=np.int64)
-    decision_steps = exp.game.decision_steps
-    env_steps = 0
-
-    while live.any():
-        if noise_pos == NOISE_BLOCK:
-            for r, rng in enumerate(streams):  # once per NOISE_BLOCK steps, not per step
-                noise[r] = rng.standard_normal((NOISE_BLOCK, per_run * 3))
-            noise_pos = 0
-        deciding = (live & (env.steps % decision_steps == 0))[:, None] & (env.committed == NONE)
-        xy = env.agent_xy()  # (n_envs, 3, 2); the HLPs' observations are its rows, flattened
-        if np.count_nonzero(deciding):
-            obs = np.repeat(xy.reshape(n_envs, 6), 3, axis=0)
-            out = hlp.decide(obs, deciding.ravel(), noise[:, noise_pos].ravel())
-            choice = choose_llp(out).reshape(n_envs, 3)
-        noise_pos += 1
-        heading = llps.heading(choice, xy)
-        ids = np.flatnonzero(live)
-        step = env.step(heading, ids)
-        env_steps += len(ids) * env.sim.substeps
-        done = step.terminated | step.truncated
-        if np.count_nonzero(done):  # rewards are paid only when a game ends (0 otherwise)
-            hlp.collect(step.reward.ravel())
-            hlp.finish(np.repeat(done, 3))
-            finished = np.flatnonzero(done)
-            runs_f = run_of_env[finished]  # sorted, since environments are run-major
-            together[runs_f, episode_of_env[finished]] = step.success[finished]
-            episode_steps[runs_f, episode_of_env[finished]] = env.steps[finished]
-            if progress is not None:
-                progress(len(finished))
-            index = next_start[runs_f] + np.arange(len(finished)) - np.searchsorted(runs_f, runs_f)
-            next_start += np.bincount(runs_f, minlength=runs)
-            again = index < episodes
-            live[finished[~again]] = False
-            restart = finished[again]
-            if len(restart):
-                env.reset(restart, starts[runs_f[again], index[again]])
-                episode_of_env[restart] = index[again]
-
-    return TrainedStagHunt(
-        actor=facl.actor.reshape(runs, 3, -1).copy(),
-        critic=facl.critic.reshape(runs, 3, -1).copy(),
-        genes=[dict(m) for m in genes],
-        together=together,
-        episode_steps=episode_steps,
-        env_steps=env_steps,
-        wall_seconds=time.perf_counter() - start_time,
-        substeps=env.sim.substeps,
-    )
+#: train(exp, genes, seeds, progress=None); actor and critic come back (runs, 3, n_rules)
+train = hierarchical_trainer.Trainer(task)
 
 
 # testing --------------------------------------------------------------------------------------
@@ -271,36 +162,42 @@ class StagHuntRollout:
     actor_mean: np.ndarray  # (runs, 3) mean HLP actor weight of each agent
 
 
-def greedy_hlp(exp: StagHuntExperiment, actor: np.ndarray, trace: list | None = None):
-    """Noise-free hierarchical policy: ``actor`` (n_envs, 3, n_rules), one row per env.
+def greedy_policy(exp: StagHuntExperiment, actor: np.ndarray, trace: list | None = None) -> Policy:
+    """The noise-free hierarchical ``policy(env)`` of ``actor`` (n_envs, 3, n_rules), one
+    run's weights per environment.
 
     Each call is one control step; an agent re-decides every ``decision_period``. When
     ``trace`` is a list, the HLP outputs (n_envs, 3) in force at each call are appended to it.
     """
-    llps = low_level_policies(exp)
-    n_envs = actor.shape[0]
-    limit = exp.learner.output_limit
-    facl = SlotFACL(
-        make_grid(exp),
-        3 * n_envs,
-        gamma=np.zeros(1),
-        sigma=np.zeros(1),
-        alpha=0.0,
-        beta=0.0,
-        output_limits=(-limit, limit),
-    )
-    facl.core.actor = np.ascontiguousarray(actor, dtype=np.float64).reshape(3 * n_envs, -1)
-    hlp = HighLevelPolicy(facl, np.arange(3 * n_envs))
+    spec = task(exp)
+    hlp, llps = hierarchical_trainer.GreedyHLP(spec, actor, trace), spec.llps
     decision_steps = exp.game.decision_steps
 
-    def policy(xy: np.ndarray, steps: np.ndarray) -> np.ndarray:
-        deciding = np.repeat(steps % decision_steps == 0, 3)
-        out = hlp.decide(np.repeat(xy.reshape(n_envs, 6), 3, axis=0), deciding, None)
-        if trace is not None:
-            trace.append(out.reshape(n_envs, 3).copy())
-        return llps.heading(choose_llp(out).reshape(n_envs, 3), xy)
+    def policy(env: StagHuntBatch) -> np.ndarray:
+        xy = env.agent_xy()
+        out = hlp(hlp_inputs(xy), np.repeat(env.steps % decision_steps == 0, 3))
+        return llps.heading(choose_llp(out), xy)
 
     return policy
+
+
+def llp_steer(exp: StagHuntExperiment) -> Steer:
+    """``steer(xy, targets)``: the learned LLPs' headings to goal codes (STAG / BERRIES)."""
+    llps = low_level_policies(exp)
+    table = np.zeros(max(STAG, BERRIES) + 1, dtype=np.int64)  # goal code -> LLP row
+    table[STAG], table[BERRIES] = STAG_LLP, BERRIES_LLP
+
+    def steer(xy: np.ndarray, targets: np.ndarray) -> np.ndarray:
+        return llps.heading(table[targets], xy)
+
+    return steer
+
+
+def selfish_policy(exp: StagHuntExperiment, n_envs: int) -> Policy:
+    """The selfish counterpart of :func:`greedy_policy`: the game's best response (the goal
+    with the higher own payoff at each decision), steered by the learned LLPs, so that only
+    the high-level choice differs from the learner's."""
+    return best_response(steer=llp_steer(exp))(exp.game)
 
 
 def evaluate(
@@ -314,34 +211,28 @@ def evaluate(
         stag_hunt_tests(exp.test_version) if tests is None else np.asarray(tests, dtype=np.float64)
     )
     runs, n_tests = actor.shape[0], len(starts)
-    trace: list[np.ndarray] | None = [] if record else None
-    policy = greedy_hlp(exp, np.repeat(actor, n_tests, axis=0), trace)
-    played = play(
-        exp.game,
-        np.tile(starts, (runs, 1, 1)),
-        policy,
-        w=exp.hyper.w,
-        record=record,
-        nthread=exp.train.threads,
+    played, output = hierarchical_trainer.play_greedy(
+        exp, StagHuntBatch, greedy_policy, actor, starts, record
     )
-    n_steps = played.position.shape[1]
+    n_steps = len(played.time)
+    n = runs * n_tests
+    arrival_step, committed = played.outcome["arrival_step"], played.outcome["committed"]
     if record:
-        output = np.stack([*trace, np.full_like(trace[0], np.nan)], axis=1)[:, :n_steps]
         clock = np.arange(n_steps)[None, :, None]
-        arrival = np.where(played.arrival_step < 0, np.iinfo(np.int64).max, played.arrival_step)
+        arrival = np.where(arrival_step < 0, np.iinfo(np.int64).max, arrival_step)
         over = (clock >= arrival[:, None, :]) | (clock >= played.steps[:, None, None])
         output = np.where(over, np.nan, output)
-    else:
-        output = np.empty((runs * n_tests, 0, 3))
+    position = played.trace.get("position", np.empty((n, 0, 3, 2)))
+    yaw = played.trace.get("yaw", np.empty((n, 0, 3)))
     return StagHuntRollout(
         passed=played.success.reshape(runs, n_tests),
-        committed=played.committed.reshape(runs, n_tests, 3),
-        reward=played.reward.reshape(runs, n_tests, 3),
+        committed=committed.reshape(runs, n_tests, 3),
+        reward=played.returns.reshape(runs, n_tests, 3),
         steps=played.steps.reshape(runs, n_tests),
-        arrival_step=played.arrival_step.reshape(runs, n_tests, 3),
+        arrival_step=arrival_step.reshape(runs, n_tests, 3),
         time=played.time,
-        position=played.position.reshape(runs, n_tests, n_steps, 3, 2),
-        yaw=played.yaw.reshape(runs, n_tests, n_steps, 3),
+        position=position.reshape(runs, n_tests, n_steps, 3, 2),
+        yaw=yaw.reshape(runs, n_tests, n_steps, 3),
         hlp_output=output.reshape(runs, n_tests, -1, 3),
         actor_mean=np.asarray(actor).mean(axis=-1),
     )
@@ -349,26 +240,13 @@ def evaluate(
 
 def replay(exp: StagHuntExperiment, rollout: StagHuntRollout, test: int, run: int = 0):
     """The model and per-step qpos of one recorded test game, for rendering."""
-    position = rollout.position[run, test]
-    keep = ~np.isnan(position[:, 0, 0])
-    env = StagHuntBatch(1, exp.game)
-    qpos = np.tile(env.sim.model.qpos0, (int(keep.sum()), 1))
-    env.driver.write_pose(qpos, position[keep], rollout.yaw[run, test][keep])
-    return env.sim.model, rollout.time[keep], qpos
+    return hierarchical_trainer.replay(StagHuntBatch(1, exp.game), rollout, test, run)
 
 
-def fitness(rollout: StagHuntRollout) -> np.ndarray:
-    """Fraction of test games passed, per run."""
-    return rollout.passed.mean(axis=1)
+#: the experiment type of this game (``GameLearning.from_module`` reads it)
+EXPERIMENT = StagHuntExperiment
 
 
-__all__ = [
-    "AGENTS",
-    "GENES",
-    "StagHuntExperiment",
-    "TrainedStagHunt",
-    "evaluate",
-    "fitness",
-    "replay",
-    "train",
-]
+def learning_step(exp: StagHuntExperiment) -> float:
+    """Seconds between two learning steps of an HLP: one decision period."""
+    return exp.game.decision_period

@@ -27,7 +27,7 @@ What it does not do is what the package does: sparse firing of the 2^n active ru
 per MuJoCo call, and stepping a control period in one call when no two robots can touch
 within it.
 
-Run it alone with ``python benchmarks/naive_room.py --seconds 10``.
+Run it alone with ``python -m training.bench.naive.room --seconds 10``.
 """
 
 from __future__ import annotations

@@ -15,7 +15,7 @@ first version, not a strawman:
 What it does not do is what the package does: sparse firing of the 2^n active rules, many
 environments per MuJoCo call, and batched numpy over trainings.
 
-Run it alone with ``python benchmarks/naive_hallway.py --seconds 10``.
+Run it alone with ``python -m training.bench.naive.hallway --seconds 10``.
 """
 
 from __future__ import annotations

@@ -15,7 +15,7 @@ version, not a strawman:
 - one game at a time (the package plays ``games_per_run`` games side by side into the same
   HLPs; here they are played one after the other), plain Python for the per-step game logic.
 
-Run it alone with ``python benchmarks/naive_stag_hunt.py --seconds 10``.
+Run it alone with ``python -m training.bench.naive.stag_hunt --seconds 10``.
 """
 
 from __future__ import annotations

@@ -1,0 +1,100 @@
+"""The learning side of the game contract, checked for every registered game.
+
+Every game's ``GameLearning`` trains, tests and reports through the same calls; a game
+registered from outside (``ALTRUISM_MJ_PLUGINS=examples.merge``) is checked by these tests
+unchanged. Tiny runs use the game's quick config (its defaults when it ships none) with few
+episodes.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+
+import numpy as np
+import pytest
+
+from tests.conftest import run_cli
+from training.config import load_game_experiment, shipped_config
+from training.games import game_names, get_game, train_and_test
+
+GAMES = [get_game(name) for name in game_names()]
+IDS = [g.name for g in GAMES]
+TINY = ["train.episodes=12", "train.runs=2"]
+
+#: Quick-config fitness at seed 0 (``altruism-mj train GAME --config quick --seed 0``), measured
+#: on the 2-core development machine, mujoco 4.0.1; training is deterministic on one machine
+#: and one MuJoCo version, so these are exact. The room is on test set v2 (certified against
+#: the learned go LLP; 0.673 on v1 with the same weights).
+PINNED_QUICK = {"hallway": 47 / 48, "stag_hunt": 26 / 30, "room": 30 / 55}
+
+
+def _tiny(game):
+    scale = "quick" if shipped_config(game, "quick") is not None else None
+    return load_game_experiment(game, scale, TINY)
+
+
+def _genes(game, exp):
+    return {g: float(getattr(exp.hyper, g)) for g in game.genes}
+
+
+@pytest.mark.parametrize("game", GAMES, ids=IDS)
+def test_train_and_test_round_trip_and_shapes(game):
+    exp = _tiny(game)
+    genes = _genes(game, exp)
+    seeds = np.random.SeedSequence(7).spawn(2)
+    results = train_and_test(game.name, exp, [genes, genes], seeds, keep_weights=True)
+    assert len(results) == 2
+    actor = np.stack([r.actor for r in results])
+    rollout = game.evaluate(exp, actor)
+    n_tests = rollout.passed.shape[1]
+    assert rollout.passed.shape == (2, n_tests) and n_tests > 0
+    for r, passed in zip(results, rollout.passed, strict=True):
+        assert r.passed == passed.tolist()
+        assert r.fitness == pytest.approx(passed.mean())
+        assert r.env_steps > 0 and np.isfinite(r.actor).all()
+
+
+@pytest.mark.parametrize("game", GAMES, ids=IDS)
+def test_a_run_depends_only_on_its_genes_and_seed(game):
+    exp = _tiny(game)
+    genes = _genes(game, exp)
+    other = {**genes, "w": 1.0 - genes["w"]} if "w" in genes else genes
+    seeds = np.random.SeedSequence(11).spawn(2)
+    pair = train_and_test(game.name, exp, [other, genes], seeds, keep_weights=True)
+    alone = train_and_test(game.name, exp, [genes], seeds[1:], keep_weights=True)
+    again = train_and_test(game.name, exp, [genes], seeds[1:], keep_weights=True)
+    np.testing.assert_array_equal(pair[1].actor, alone[0].actor)
+    np.testing.assert_array_equal(alone[0].actor, again[0].actor)
+    assert pair[1].passed == alone[0].passed == again[0].passed
+
+
+@pytest.mark.parametrize("game", GAMES, ids=IDS)
+def test_the_cli_trains_evaluates_and_reports_a_tiny_run(game, tmp_path):
+    out = tmp_path / "run"
+    scale = ["--config", "quick"] if shipped_config(game, "quick") is not None else []
+    tiny = [arg for pair in (("--set", s) for s in TINY) for arg in pair]
+    done = run_cli("train", game.name, *scale, *tiny, "--seed", "3", "--out", str(out))
+    assert done.returncode == 0, done.stderr
+    summary = json.loads((out / "summary.json").read_text())
+    evaluated = run_cli("evaluate", str(out))
+    assert evaluated.returncode == 0, evaluated.stderr
+    result = json.loads(evaluated.stdout.strip().splitlines()[-1])
+    assert result["matches_summary"] is True and result["fitness"] == summary["fitness"]
+    reported = run_cli("report", str(out))
+    assert reported.returncode == 0, reported.stderr
+    report = (out / "report.md").read_text()
+    images = re.findall(r"!\[[^\]]*\]\(([^)]+\.png)\)", report)
+    assert images, "the report links no figure"
+    for image in images:
+        assert (out / image).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", image
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", sorted(PINNED_QUICK))
+def test_quick_training_at_seed_0_gives_the_pinned_fitness(name):
+    game = get_game(name)
+    exp = load_game_experiment(game, "quick")
+    genes = _genes(game, exp)
+    [result] = train_and_test(name, exp, [genes], [np.random.SeedSequence(0).spawn(1)[0]])
+    assert result.fitness == pytest.approx(PINNED_QUICK[name], abs=1e-12)

@@ -1,0 +1,194 @@
+"""``altruism-mj bench``: measure every registered game and print the table.
+
+For each game: the physics limit of its bench scene, its trainer and its naive baseline, all
+on the same machine in the same run, then the paper-scale projection. A part a game lacks (no
+bench scene, no naive baseline, no paper config, a learning entry that cannot cross a process
+boundary) is None in the JSON, ``-`` in the table and named under it: never a crash, never a
+silent skip.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+from altruism_mj.errors import ConfigError
+from training.bench.game import (
+    NAIVE_PACKAGE,
+    BenchGame,
+    bench_game,
+    default_experiment,
+    read_experiment,
+    shipped_config,
+)
+from training.bench.limit import physics_limit
+from training.bench.report import (
+    NO_PROJECTION,
+    TARGET_RATIO_LIMIT,
+    TARGET_RATIO_NAIVE,
+    format_table,
+    load_average,
+    machine_info,
+    projection,
+    ratios,
+)
+from training.bench.workers import (
+    GameUnreachable,
+    naive_throughput,
+    training_throughput,
+    unsendable,
+)
+
+Say = Callable[[str], None]
+
+
+def bench_one(
+    game: BenchGame,
+    quick_config: str | None,
+    paper_config: str | None,
+    batch: int | None,
+    seconds: float,
+    workers: int,
+    say: Say = print,
+) -> dict[str, Any]:
+    """One game's row: limit, training, naive, ratios and projection; ``missing`` says why
+    a part is None."""
+    name, missing = game.name, {}
+    exp, quick_path = read_experiment(game, "quick", quick_config)
+    if exp is None:
+        exp = default_experiment(game)
+        missing["config"] = (
+            f"no {shipped_config(name, 'quick')}: benched at {type(exp).__name__}'s defaults"
+        )
+    batch = batch or exp.ga.members_per_batch
+    limit = None
+    if game.scene is None:
+        missing["limit"] = f"no bench scene (altruism_mj.games.{name}.bench_scene): no limit"
+    else:
+        say(f"{name}: physics limit ({workers} threads) ...")
+        limit = physics_limit(game.scene(exp.game), seconds, workers)
+    trained = None
+    why = unsendable(exp)
+    if why is not None:
+        missing["training"] = f"training not measured: its experiment does not pickle ({why})"
+    else:
+        say(f"{name}: training, batch {batch} on {workers} process(es) ...")
+        try:
+            trained = training_throughput(game.learning, exp, batch, seconds, workers)
+        except GameUnreachable as exc:
+            missing["training"] = f"training not measured: {exc}"
+    naive = None
+    if game.naive is None:
+        missing["naive"] = f"no naive baseline ({NAIVE_PACKAGE}.{name})"
+    else:
+        say(f"{name}: naive baseline on {workers} process(es) ...")
+        naive = naive_throughput(game.naive, exp, seconds, workers)
+    row: dict[str, Any] = {
+        "config": quick_path,
+        "batch": batch,
+        "workers": workers,
+        "timestep": exp.game.timestep,
+        "substeps": exp.game.substeps,
+        "limit_steps_per_s": limit["steps_per_s"] if limit else None,
+        "limit_method": limit["method"] if limit else None,
+        "limit_by_method": limit["by_method"] if limit else None,
+        "train_steps_per_s": trained["steps_per_s"] if trained else None,
+        "train_steps_per_s_per_worker": trained["per_worker"] if trained else None,
+        "train_episodes_per_run": trained["episodes_per_run"] if trained else None,
+        "train_mean_episode_seconds": trained["episode_seconds"] if trained else None,
+        "naive_steps_per_s": naive["steps_per_s"] if naive else None,
+        "naive_steps_per_s_per_worker": naive["per_worker"] if naive else None,
+    }
+    row.update(ratios(row["limit_steps_per_s"], row["train_steps_per_s"], row["naive_steps_per_s"]))
+    row.update(NO_PROJECTION)
+    if trained is not None:
+        paper, paper_path = read_experiment(game, "paper", paper_config)
+        if paper is None:
+            missing["paper"] = f"no {shipped_config(name, 'paper')}: no paper-scale projection"
+            say(f"{name}: no paper config; no projection")
+        else:
+            paper_batch = paper.ga.members_per_batch
+            say(f"{name}: training at the paper config's physics, batch {paper_batch} ...")
+            at_paper = training_throughput(game.learning, paper, paper_batch, seconds, workers)
+            row.update(projection(paper, paper_path, at_paper, trained["episode_seconds"], workers))
+    row["missing"] = missing
+    return row
+
+
+def run_bench(
+    games: list[str] | None,
+    batch: int | None,
+    seconds: float,
+    workers: int | None,
+    configs: dict[str, str] | None = None,
+    paper_configs: dict[str, str] | None = None,
+    say: Say = print,
+) -> dict[str, Any]:
+    """Bench ``games`` (default: every registered game) and return the report."""
+    from training.games import game_names
+
+    known = game_names()
+    names = games or known
+    unknown = sorted(set(names) - set(known))
+    if unknown:
+        raise ConfigError(f"unknown game(s) {', '.join(unknown)} (known: {', '.join(known)})")
+    configs, paper_configs = configs or {}, paper_configs or {}
+    machine = machine_info()
+    workers = workers or machine["cores"] or 1
+    report: dict[str, Any] = {
+        "machine": machine,
+        "settings": {"seconds": seconds, "workers": workers, "batch": batch},
+        "targets": {"ratio_limit": TARGET_RATIO_LIMIT, "ratio_naive": TARGET_RATIO_NAIVE},
+        "games": {},
+        "skipped": {},  # kept for readers of older reports: every game is benched now
+    }
+    for name in names:
+        report["games"][name] = bench_one(
+            bench_game(name),
+            configs.get(name),
+            paper_configs.get(name),
+            batch,
+            seconds,
+            workers,
+            say,
+        )
+    machine["load_average_after"] = load_average()
+    return report
+
+
+def _paths(pairs: list[str], flag: str) -> dict[str, str]:
+    out = {}
+    for pair in pairs:
+        game, sep, path = pair.partition("=")
+        if not sep or not game or not path:
+            raise ConfigError(f"{flag} takes GAME=PATH, got '{pair}'")
+        out[game] = path
+    return out
+
+
+def bench_command(args: argparse.Namespace) -> int:
+    if args.seconds <= 0:
+        raise ConfigError(f"--seconds must be positive, got {args.seconds}")
+    if args.batch is not None and args.batch < 1:
+        raise ConfigError(f"--batch must be at least 1, got {args.batch}")
+    if args.workers is not None and args.workers < 1:
+        raise ConfigError(f"--workers must be at least 1, got {args.workers}")
+    report = run_bench(
+        args.games,
+        args.batch,
+        args.seconds,
+        args.workers,
+        _paths(args.config, "--config"),
+        _paths(args.paper_config, "--paper-config"),
+        say=lambda s: print(s, file=sys.stderr, flush=True),
+    )
+    print(format_table(report))
+    if args.json:
+        from training.run.folder import write_json
+
+        write_json(Path(args.json), report)
+        print(f"wrote {args.json}")
+    return 0

@@ -1,0 +1,76 @@
+"""The physics limit: raw MuJoCo stepping of a game's bench scene, with nothing else in the loop.
+
+Every simulation holds the constant control its scene drew from a training-like start; the
+faster of ``mujoco.batch.Batch`` and ``mujoco.rollout`` on ``threads`` threads, 64 simulations
+per thread, whole control periods of about 100 steps per call.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+
+from altruism_mj.bench_scene import BenchScene
+
+
+def _rate(call: Callable[[], Any], steps_per_call: int, seconds: float) -> float:
+    """Steps per second of ``call`` over about ``seconds`` (after one warm-up call)."""
+    call()
+    calls, start = 0, time.perf_counter()
+    while True:
+        call()
+        calls += 1
+        elapsed = time.perf_counter() - start
+        if elapsed >= seconds:
+            return calls * steps_per_call / elapsed
+
+
+def physics_limit(
+    scene: BenchScene, seconds: float, threads: int, rounds: int = 4
+) -> dict[str, Any]:
+    """Raw stepping of ``scene`` on ``threads`` threads, by Batch and by rollout.
+
+    The two methods alternate in ``rounds`` short windows and each keeps its best window: on a
+    shared machine that is the estimate least disturbed by other work. (The training is
+    measured as a mean over its whole run, so the ratio errs against the trainer.)
+    """
+    import mujoco
+    import mujoco.batch
+    from mujoco import rollout
+
+    model, substeps, randomize = scene.model, scene.substeps, scene.randomize
+    rng = np.random.default_rng(0)
+    nsim = 64 * threads
+    nstep = substeps * max(1, 100 // substeps)  # whole control periods, about 100 steps a call
+
+    sims = mujoco.batch.Batch(model, nsim, nthread=threads, persistent=True)
+    sims.reset()
+    randomize(sims.bind("qpos"), sims.bind("ctrl"), rng)
+    sims.forward()
+
+    spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
+    data = mujoco.MjData(model)
+    qpos, ctrl = np.tile(model.qpos0, (nsim, 1)), np.zeros((nsim, model.nu))
+    randomize(qpos, ctrl, rng)
+    state = np.empty((nsim, mujoco.mj_stateSize(model, spec)))
+    for i in range(nsim):  # set-up, once: rollout takes full states, computed one by one
+        mujoco.mj_resetData(model, data)
+        data.qpos[:] = qpos[i]
+        mujoco.mj_forward(model, data)
+        mujoco.mj_getState(model, data, state[i], spec)
+    control = np.repeat(ctrl[:, None, :], nstep, axis=1)
+    datas = [mujoco.MjData(model) for _ in range(threads)]
+
+    window = seconds / (2 * rounds)
+    results = {"batch": 0.0, "rollout": 0.0}
+    with rollout.Rollout(nthread=threads) as runner:
+        for _ in range(rounds):
+            rate = _rate(lambda: sims.step(None, nstep), nsim * nstep, window)
+            results["batch"] = max(results["batch"], rate)
+            rate = _rate(lambda: runner.rollout(model, datas, state, control), nsim * nstep, window)
+            results["rollout"] = max(results["rollout"], rate)
+    best = max(results, key=lambda k: results[k])
+    return {"steps_per_s": results[best], "method": best, "by_method": results, "nsim": nsim}
