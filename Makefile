@@ -23,9 +23,10 @@ $(STAMP): pyproject.toml scripts/setup_system.sh
 setup: $(STAMP)
 
 demo: setup
-	rm -rf runs/demo
+	rm -rf runs/demo media/hallway/test_*
 	$(BIN)/altruism-mj tune hallway --config quick --seed $(SEED) --out runs/demo --media media
 	$(BIN)/altruism-mj report runs/demo
+	cp runs/demo/best/*.png media/hallway/  # every figure the report links, next to it
 	sed "s#(best/#(#g" runs/demo/report.md > media/hallway/report.md  # the media copy is flat
 
 test: setup lint

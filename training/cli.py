@@ -81,7 +81,12 @@ def build_parser() -> argparse.ArgumentParser:
         "report", help="write report.md and figures of a train, tune or repeat folder"
     )
     p.add_argument("run_dir")
-    p.add_argument("--test", type=int, default=0, help="test game to plot (default 0)")
+    p.add_argument(
+        "--test",
+        type=int,
+        default=None,
+        help="test game to plot (default 0; a tune folder: the one its best/ stage showed)",
+    )
     p.add_argument(
         "--contrast-w",
         type=float,

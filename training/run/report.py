@@ -22,7 +22,7 @@ import numpy as np
 from altruism_mj.errors import RunFolderError
 from training.games import GameLearning, measure_altruism, summary_measures
 from training.learners.trained import fitness
-from training.run.folder import RunFolder, atomic_write_text
+from training.run.folder import RunFolder, atomic_write_text, read_json
 from training.run.plots import plot_altruism, plot_histogram, plot_training_curve
 
 
@@ -542,9 +542,21 @@ def _weights_section(
     return lines
 
 
+def shown_test(folder: RunFolder) -> int:
+    """The test game a tune folder's ``best/`` stage plotted and rendered (0 if it names none)."""
+    done = folder.path / "best" / "done.json"
+    if not done.is_file():
+        return 0
+    record = read_json(done)
+    if "test" in record:
+        return int(record["test"])
+    videos = [f for f in record.get("files", []) if f.startswith("test_") and f.endswith(".mp4")]
+    return int(videos[0][5:-4]) if videos else 0  # folders from before "test" was recorded
+
+
 def write_report(
     path: str | Path,
-    test: int = 0,
+    test: int | None = None,
     contrast_w: float | None = None,
     contrast_runs: int | None = None,
     contrast: bool = True,
@@ -553,10 +565,13 @@ def write_report(
 
     ``contrast_w`` (default: :func:`selfish_w` of the genes) and ``contrast_runs`` (default:
     the folder's runs; 4 for a repeat study) set the selfish contrast; ``contrast=False`` or
-    ``contrast_runs=0`` trains none (the table then holds the folder's own row only).
+    ``contrast_runs=0`` trains none (the table then holds the folder's own row only). ``test``
+    None: test game 0, or for a tune folder the game its ``best/`` stage showed (a passed one).
     """
     folder = RunFolder.open(path)
     kind = folder.kind
+    if test is None:
+        test = shown_test(folder) if kind == "tune" else 0
     if kind == "tune":
         best = folder.sub("best")
         genes = best.genes if best is not None else {}

@@ -10,23 +10,20 @@ are drawn from the same record, atomically, into ``figures/``.
 
 from __future__ import annotations
 
-import io
 import json
 from pathlib import Path
 from typing import Any
 
 import numpy as np
-from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 from training.games import floor
-from training.run.folder import RunFolder, atomic_write_bytes, atomic_write_text, write_json
-from training.run.plots import plot_ga_fitness, plot_histogram
+from training.run.folder import RunFolder, atomic_write_text, write_json
+from training.run.plots import new_figure, plot_ga_fitness, plot_histogram, save_figure
 from training.study import reproduce as R
 from training.study import reproduce_analysis as A
 
 FIGURES = "figures"
-DPI = 120
 NOT_AVAILABLE = "not available"
 
 
@@ -251,22 +248,15 @@ def _ablations(
 # --- figures -------------------------------------------------------------------------------------
 
 
-def _figure(size: tuple[float, float] = (6.4, 4.0)) -> Figure:
-    fig = Figure(figsize=size, dpi=DPI, layout="constrained")
-    FigureCanvasAgg(fig)
-    return fig
-
-
 def _save(fig: Figure, path: Path) -> str:
-    buffer = io.BytesIO()
-    fig.savefig(buffer, format="png", dpi=DPI)
-    atomic_write_bytes(path, buffer.getvalue())
+    """The PNG, written the project's way; the document links it by name."""
+    save_figure(fig, path)
     return path.name
 
 
 def plot_studies(data: dict[str, Any], keys: list[str], path: Path) -> str:
     """Every run's fitness of each study (dots), with its IQM (bar) and IQM CI (line)."""
-    fig = _figure((7.2, 4.2))
+    fig = new_figure((7.2, 4.2))
     ax = fig.add_subplot()
     rng = np.random.default_rng(0)  # jitter only; fixed so that the figure is reproducible
     for i, key in enumerate(keys):
@@ -289,7 +279,7 @@ def plot_sweep(data: dict[str, Any], path: Path) -> str:
     """Fitness against each discount gene (mean, min-max band, IQM), the floor dashed."""
     sweep = data["sweep"]
     values = sweep["values"]
-    fig = _figure()
+    fig = new_figure()
     ax = fig.add_subplot()
     x = np.arange(len(values))  # evenly spaced: 0.9, 0.99 and 1 would overlap on a linear axis
     for gene, points in sweep["genes"].items():

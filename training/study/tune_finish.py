@@ -54,7 +54,7 @@ def finish_tune(
         for file in [*written, str(Path(run_dir) / "fitness.png")]:
             if Path(file).exists():
                 shutil.copy2(file, target / Path(file).name)
-    write_json(best_dir / BEST_DONE, {"files": [Path(f).name for f in written]})
+    write_json(best_dir / BEST_DONE, {"files": [Path(f).name for f in written], "test": test})
     return written
 
 
