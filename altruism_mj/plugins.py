@@ -6,7 +6,7 @@ import os
 from collections.abc import Callable
 from importlib import import_module
 from importlib.metadata import entry_points
-from typing import Any
+from typing import Any, Generic, TypeVar
 
 from altruism_mj.errors import ConfigError
 
@@ -50,3 +50,52 @@ def load_entry_points(group: str, accept: Callable[[Any], bool] | None = None) -
         obj = entry.load()
         if accept is None or not accept(obj):
             obj()
+
+
+T = TypeVar("T")
+
+
+class Registry(Generic[T]):
+    """Named objects of one type, filled from an entry-point group on first read.
+
+    An entry point's object may be one of them (registered as it is) or a callable that
+    registers what it adds; :meth:`register` adds one by hand. Both registries of games, the
+    benchmark's specs and the learning side's entries, are one of these.
+    """
+
+    def __init__(self, group: str, kind: type[T], what: str = "game"):
+        self.group, self.kind, self.what = group, kind, what
+        self.entries: dict[str, T] = {}
+
+    def register(self, item: T) -> T:
+        """Add (or replace) ``item`` under its ``name``; returns it."""
+        self.entries[item.name] = item  # type: ignore[attr-defined]
+        return item
+
+    def _accept(self, obj: object) -> bool:
+        if isinstance(obj, self.kind):
+            self.register(obj)
+            return True
+        return False
+
+    def load(self) -> None:
+        load_entry_points(self.group, self._accept)
+
+    def get(self, name: str) -> T:
+        """The entry ``name``; a one-line error lists the ones there are."""
+        self.load()
+        try:
+            return self.entries[name]
+        except KeyError:
+            hint = (
+                ""
+                if self.entries
+                else f" (no {self.what} is registered: is altruism-mj installed?)"
+            )
+            raise ConfigError(
+                f"unknown {self.what} '{name}' (available: {', '.join(sorted(self.entries))}){hint}"
+            ) from None
+
+    def names(self) -> list[str]:
+        self.load()
+        return sorted(self.entries)

@@ -12,43 +12,22 @@ from __future__ import annotations
 from typing import Any
 
 from altruism_mj.contract import GameSpec
-from altruism_mj.errors import ConfigError
-from altruism_mj.plugins import load_entry_points
+from altruism_mj.plugins import Registry
 
 GROUP = "altruism_mj.games"
-_REGISTRY: dict[str, GameSpec[Any]] = {}
+GAMES: Registry[GameSpec[Any]] = Registry(GROUP, GameSpec)
 
 
 def register_game(spec: GameSpec[Any]) -> GameSpec[Any]:
     """Add (or replace) a game; returns the spec, so ``SPEC = register_game(...)`` reads well."""
-    _REGISTRY[spec.name] = spec
-    return spec
-
-
-def _accept(obj: object) -> bool:
-    if isinstance(obj, GameSpec):
-        register_game(obj)
-        return True
-    return False
-
-
-def _load() -> None:
-    load_entry_points(GROUP, _accept)
+    return GAMES.register(spec)
 
 
 def game_spec(name: str) -> GameSpec[Any]:
     """The registered game ``name``; a one-line error lists the games there are."""
-    _load()
-    try:
-        return _REGISTRY[name]
-    except KeyError:
-        hint = "" if _REGISTRY else " (no game is registered: is altruism-mj installed?)"
-        raise ConfigError(
-            f"unknown game '{name}' (available: {', '.join(sorted(_REGISTRY))}){hint}"
-        ) from None
+    return GAMES.get(name)
 
 
 def game_specs() -> list[GameSpec[Any]]:
     """Every registered game, by name."""
-    _load()
-    return [_REGISTRY[k] for k in sorted(_REGISTRY)]
+    return [GAMES.entries[k] for k in GAMES.names()]

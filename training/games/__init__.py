@@ -27,7 +27,7 @@ import numpy as np
 from altruism_mj.altruism import Altruism, measure, run_of_env
 from altruism_mj.contract import GameSpec, Policy
 from altruism_mj.errors import ConfigError
-from altruism_mj.plugins import load_entry_points
+from altruism_mj.plugins import Registry
 from training.learners.trained import fitness
 
 GROUP = "altruism_mj.learning"
@@ -123,41 +123,21 @@ def _spec_agents(fields: dict[str, Any], name: str) -> tuple[str, ...]:
     return tuple(game_spec(fields.get("spec") or name).agents)
 
 
-_REGISTRY: dict[str, GameLearning] = {}
+LEARNING: Registry[GameLearning] = Registry(GROUP, GameLearning)
+_REGISTRY = LEARNING.entries  # the registered entries by name (tests remove what they add)
 
 
 def register(game: GameLearning) -> GameLearning:
     """Add (or replace) a game's learning side; returns it."""
-    _REGISTRY[game.name] = game
-    return game
-
-
-def _accept(obj: object) -> bool:
-    if isinstance(obj, GameLearning):
-        register(obj)
-        return True
-    return False
-
-
-def _ensure_builtin() -> None:
-    """Load the registered games on first use (deferred: the CLI starts fast)."""
-    load_entry_points(GROUP, _accept)
+    return LEARNING.register(game)
 
 
 def get_game(name: str) -> GameLearning:
-    _ensure_builtin()
-    try:
-        return _REGISTRY[name]
-    except KeyError:
-        hint = "" if _REGISTRY else " (no game is registered: is altruism-mj installed?)"
-        raise ConfigError(
-            f"unknown game '{name}' (available: {', '.join(sorted(_REGISTRY))}){hint}"
-        ) from None
+    return LEARNING.get(name)
 
 
 def game_names() -> list[str]:
-    _ensure_builtin()
-    return sorted(_REGISTRY)
+    return LEARNING.names()
 
 
 # the measures every summary carries -----------------------------------------------------------
