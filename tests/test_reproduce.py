@@ -88,7 +88,7 @@ def test_the_folder_holds_every_part(done: Path) -> None:
     data = json.loads((done / "reproduction.json").read_text())
     assert (done / "tune" / "summary.json").is_file()
     roles = {s["role"] for s in data["studies"].values()}
-    assert roles == {"found", "weights", "contrast", "sweep"}  # the hallway has no ablation run
+    assert roles == {"found", "weights", "contrast", "sweep", "ablation"}
     for key in data["studies"]:
         assert (done / "studies" / key / "summary.json").is_file()
     sweep = data["sweep"]["genes"]
@@ -98,7 +98,16 @@ def test_the_folder_holds_every_part(done: Path) -> None:
     assert data["comparisons"][1]["b_label"] == "w = 0.8"
     ablations = {a["name"]: a["status"] for a in data["ablations"]}
     assert ablations["games side by side, updates summed"] == "not applicable"
-    assert ablations["clipping of exploration"] == "not run"
+    assert ablations["shared HLP: synchronous update of all robots against a sequential one"] == (
+        "not applicable"
+    )
+    assert ablations["clipping of exploration"] == "run"
+    (clip,) = [a for a in data["ablations"] if a["status"] == "run"]
+    assert [row["setting"] for row in clip["rows"]] == [True, False]
+    unclipped = clip["rows"][1]["a"]
+    assert unclipped.startswith("smoke-clip_exploration_false-")
+    config = json.loads((done / "studies" / unclipped / "config.json").read_text())
+    assert config["experiment"]["learner"]["clip_exploration"] is False
 
 
 def _check_document(folder: Path) -> None:
@@ -204,11 +213,12 @@ def test_resume_refuses_another_scale(done: Path) -> None:
 
 @pytest.mark.parametrize(
     ("game", "contrasts", "sweep", "ablation"),
-    [("hallway", 3, 14, 0), ("stag_hunt", 2, 21, 4), ("room", 2, 7, 4)],
+    [("hallway", 3, 14, 1), ("stag_hunt", 2, 21, 2), ("room", 2, 7, 3)],
 )
 def test_the_plan_of_each_game(game: str, contrasts: int, sweep: int, ablation: int) -> None:
     """The medium plan: found genes at medium (50 runs), w = 0.9 and the contrasts at medium
-    (10 runs), the sweep at quick (4 runs a point), the ablation at quick (10 runs a side)."""
+    (10 runs), the sweep at quick (4 runs a point), each ablation at quick (10 runs a side; the
+    config's own side is one study shared by every ablation)."""
     from training.config import load_game_experiment
     from training.games import get_game
     from training.study.reproduce import plan_studies, unique
@@ -225,13 +235,21 @@ def test_the_plan_of_each_game(game: str, contrasts: int, sweep: int, ablation: 
     assert len(by_role["contrast"]) == contrasts
     assert {(s.scale, s.runs) for s in by_role["contrast"]} == {("medium", 10)}
     assert len(by_role["sweep"]) == sweep and {s.runs for s in by_role["sweep"]} == {4}
-    assert len(by_role.get("ablation", [])) == ablation
-    one = [s for s in by_role.get("ablation", []) if s.overrides]
-    assert (
-        all(s.overrides == ("learner.games_per_run=1",) for s in one) and len(one) == ablation // 2
-    )
-    assert len(unique(studies)) == len(studies)  # at medium nothing is shared
-    assert len({s.key for s in studies}) == len(studies)
+    ablations = by_role["ablation"]
+    assert len(ablations) == 4 * ablation  # 2 settings x the 2 sides of the headline contrast
+    switched = {s.overrides for s in ablations if s.overrides}
+    expected = {
+        "hallway": {("learner.clip_exploration=false",)},
+        "stag_hunt": {("learner.games_per_run=1",), ("learner.clip_exploration=false",)},
+        "room": {
+            ("learner.games_per_run=1",),
+            ('learner.hlp_update="sequential"',),
+            ("learner.clip_exploration=false",),
+        },
+    }
+    assert switched == expected[game]
+    # the config's own side is one study per headline side, whichever ablation plans it
+    assert len(unique(studies)) == len(studies) - 2 * (ablation - 1)
 
 
 def test_the_stag_hunt_at_smoke_scale(tmp_path: Path) -> None:
@@ -248,5 +266,7 @@ def test_the_stag_hunt_at_smoke_scale(tmp_path: Path) -> None:
     goals = data["studies"][data["found"]]["measures"]["goal_fraction"]
     assert set(goals) == {"nora", "jean", "ivan"}
     assert all(sum(g.values()) == pytest.approx(1.0) for g in goals.values())
-    (ablation,) = [a for a in data["ablations"] if a["status"] == "run"]
-    assert [row["setting"] for row in ablation["rows"]] == [8, 1]
+    run = {a["switch"]: a for a in data["ablations"] if a["status"] == "run"}
+    assert set(run) == {"learner.games_per_run", "learner.clip_exploration"}
+    assert [row["setting"] for row in run["learner.games_per_run"]["rows"]] == [8, 1]
+    assert [row["setting"] for row in run["learner.clip_exploration"]["rows"]] == [True, False]

@@ -54,8 +54,10 @@ class FACL:
         alpha: float,
         beta: float,
         output_limits: tuple[float, float],
+        clip_exploration: bool = True,
     ):
         self.grid = grid
+        self.clip_exploration = clip_exploration
         self.n_learners = n_learners
         self.gamma = np.broadcast_to(np.asarray(gamma, dtype=np.float64), (n_learners,)).copy()
         self.sigma = np.broadcast_to(np.asarray(sigma, dtype=np.float64), (n_learners,)).copy()
@@ -86,6 +88,17 @@ class FACL:
     def explore(self, u: np.ndarray, standard_normal: np.ndarray) -> np.ndarray:
         """Action taken in training: u' = u + N(0, sigma), clipped to what the actuator accepts."""
         return self.clip(u + self.sigma * standard_normal)
+
+    def exploration(
+        self, u: np.ndarray, taken: np.ndarray, standard_normal: np.ndarray
+    ) -> np.ndarray:
+        """The exploration term of the actor update: the clipped u' - u (this project's
+        default), or the noise drawn, sigma N(0, 1), with ``clip_exploration`` off (the actuator
+        still receives the clipped u'). At the output limits the two differ: clipped, the
+        update cannot push u further past a limit it already sits at."""
+        if self.clip_exploration:
+            return taken - u
+        return self.sigma * standard_normal
 
     def clip(self, u: np.ndarray) -> np.ndarray:
         """``np.clip(u, *output_limits)`` as two ufunc calls (a third of its call overhead)."""

@@ -58,6 +58,7 @@ class SlotFACL:
         alpha: float,
         beta: float,
         output_limits: tuple[float, float],
+        clip_exploration: bool = True,
     ):
         self.core = FACL(
             grid,
@@ -67,6 +68,7 @@ class SlotFACL:
             alpha=alpha,
             beta=beta,
             output_limits=output_limits,
+            clip_exploration=clip_exploration,
         )
         self.grid = grid
         self.n_rules = grid.n_rules
@@ -97,6 +99,14 @@ class SlotFACL:
     def explore(self, u: np.ndarray, learner: np.ndarray, noise: np.ndarray) -> np.ndarray:
         """u' = u + sigma N(0, 1), clipped, with each slot's learner's sigma."""
         return self.core.clip(u + self.core.sigma[learner] * noise)
+
+    def exploration(
+        self, u: np.ndarray, taken: np.ndarray, learner: np.ndarray, noise: np.ndarray
+    ) -> np.ndarray:
+        """:meth:`FACL.exploration` with each slot's learner's sigma."""
+        if self.core.clip_exploration:
+            return taken - u
+        return self.core.sigma[learner] * noise
 
     def update(
         self,
@@ -396,9 +406,14 @@ def llp_success(
 class HighLevelPolicy:
     """Decision bookkeeping of an HLP: pending transitions, summed rewards, TD per decision."""
 
-    def __init__(self, facl: SlotFACL, learner: np.ndarray):
+    def __init__(self, facl: SlotFACL, learner: np.ndarray, order: np.ndarray | None = None):
         self.facl = facl
         self.learner = np.asarray(learner, dtype=np.int64)
+        #: None: the TD steps of one call are all computed from the weights before it and
+        #: summed (synchronous). Otherwise each slot's rank: slots of rank k update after those
+        #: of rank k - 1, from the weights those left (sequential; slots of one rank that share
+        #: a learner are still summed).
+        self.order = None if order is None else np.asarray(order, dtype=np.int64)
         n_slots, n_fired = len(self.learner), facl.grid.n_fired
         self.flat = np.zeros((n_slots, n_fired), dtype=np.int64)
         self.strength = np.zeros((n_slots, n_fired))
@@ -433,22 +448,17 @@ class HighLevelPolicy:
         if noise is not None:
             closing = self.pending[slots]
             if np.count_nonzero(closing):
-                c = slots[closing]
-                delta = self.facl.update(
-                    self.flat[c],
-                    self.strength[c],
-                    self.collected[c],
-                    self.facl.value(flat[closing], strength[closing]),
-                    self.exploration[c],
-                    self.learner[c],
-                )
-                self._check(delta, c, "TD error")
+                self._td(slots[closing], flat[closing], strength[closing])
         u = self.facl.output(flat, strength)
-        taken = u if noise is None else self.facl.explore(u, learner, noise[slots])
+        if noise is None:
+            taken, explored = u, np.zeros(len(slots))
+        else:
+            taken = self.facl.explore(u, learner, noise[slots])
+            explored = self.facl.exploration(u, taken, learner, noise[slots])
         self._check(taken, slots, "HLP output")
         self.decisions += 1
         self.flat[slots], self.strength[slots] = flat, strength
-        self.exploration[slots] = taken - u
+        self.exploration[slots] = explored
         self.pending[slots] = noise is not None
         self.collected[slots] = 0.0
         self.output[slots] = taken
@@ -458,14 +468,31 @@ class HighLevelPolicy:
         """Terminal TD step (V(s') = 0) for the slots in ``ending`` that have a decision open."""
         slots = np.flatnonzero(ending & self.pending)
         if len(slots):
-            delta = self.facl.update(
-                self.flat[slots],
-                self.strength[slots],
-                self.collected[slots],
-                np.zeros(len(slots)),
-                self.exploration[slots],
-                self.learner[slots],
-            )
-            self._check(delta, slots, "TD error")
+            self._td(slots, None, None)
         self.pending[ending] = False
         self.collected[ending] = 0.0
+
+    def _td(
+        self, slots: np.ndarray, flat_next: np.ndarray | None, strength_next: np.ndarray | None
+    ) -> None:
+        """Close the open decisions of ``slots``: one TD step each towards V(s_next) (the fired
+        rules of the new states), or towards 0 at an episode's end (``flat_next`` None)."""
+        groups: list[np.ndarray] = [np.arange(len(slots))]
+        if self.order is not None:  # sequential: rank by rank (a few ranks: the agents)
+            rank = self.order[slots]
+            groups = [np.flatnonzero(rank == k) for k in np.unique(rank)]
+        for group in groups:
+            c = slots[group]
+            if flat_next is None or strength_next is None:
+                value_next = np.zeros(len(c))
+            else:
+                value_next = self.facl.value(flat_next[group], strength_next[group])
+            delta = self.facl.update(
+                self.flat[c],
+                self.strength[c],
+                self.collected[c],
+                value_next,
+                self.exploration[c],
+                self.learner[c],
+            )
+            self._check(delta, c, "TD error")

@@ -63,6 +63,11 @@ class HLPLearner:
         lo=0.0,
         lo_open=True,
     )
+    clip_exploration: bool = setting(
+        True,
+        "the actor update's exploration term is the clipped u' - u (true), or the noise drawn"
+        " (false; the reference's procedure does not say; the output is clipped either way)",
+    )
 
 
 class HierarchicalGame(Protocol):
@@ -155,6 +160,10 @@ class HierarchicalTask:
     heading: Callable[[LowLevelPolicies, Any, np.ndarray], np.ndarray]
     #: (env, heading, choice, ids) -> the core's step result, for the live environments ids
     step: Callable[[Any, np.ndarray, np.ndarray, np.ndarray], GameStep]
+    #: where agents share an HLP: False, the TD steps of one decision round are computed from
+    #: the weights before it and summed; True, agent 0's step first, then agent 1's from the
+    #: weights agent 0 left, and so on (games side by side are still summed)
+    sequential: bool = False
 
     @property
     def agents(self) -> int:
@@ -203,9 +212,11 @@ def train_hierarchical(
         alpha=exp.learner.alpha,
         beta=exp.learner.beta,
         output_limits=(-limit, limit),
+        clip_exploration=exp.learner.clip_exploration,
     )
     run_of_env = np.repeat(np.arange(runs), per_run)
-    hlp = HighLevelPolicy(facl, _slot_learners(task, run_of_env))
+    order = np.tile(np.arange(agents), n_envs) if task.sequential else None
+    hlp = HighLevelPolicy(facl, _slot_learners(task, run_of_env), order)
     hlp.describe = lambda slots: "; ".join(
         f"run {r} (genes {dict(genes[r])})"
         for r in sorted({int(hlp.learner[s]) // per for s in slots})

@@ -62,11 +62,42 @@ SWEEP_VALUES = (0.0, 0.03, 0.3, 0.7, 0.9, 0.99, 1.0)
 CONTRAST_W = 0.9
 #: a study is cut into at least this many chunks (the cores of the 2-core machine)
 PARALLEL_CHUNKS = 2
-#: config switches an ablation needs; an ablation whose switch the experiment lacks is reported
-#: as not run (see :func:`ablations`)
+#: the config switches of the ablations (see :data:`ABLATIONS`)
 GAMES_PER_RUN = "learner.games_per_run"
-SEQUENTIAL_SWITCH = "learner.hlp_update"  # "synchronous" | "sequential": no trainer has it yet
-CLIP_SWITCH = "learner.clip_exploration"  # bool: no learner has it yet
+SEQUENTIAL_SWITCH = "learner.hlp_update"  # "synchronous" | "sequential" (the room's shared HLP)
+CLIP_SWITCH = "learner.clip_exploration"  # bool
+
+
+@dataclass(frozen=True)
+class Ablation:
+    """A documented deviation from the reference's procedure that could change a finding: the
+    headline contrast is trained at the config's own ``switch`` setting and at ``alternative``,
+    at equal total games. A game whose experiment lacks the switch does not have the deviation
+    (its report says so)."""
+
+    name: str
+    switch: str
+    alternative: Any
+
+
+ABLATIONS = (
+    Ablation("games side by side, updates summed", GAMES_PER_RUN, 1),
+    Ablation(
+        "shared HLP: synchronous update of all robots against a sequential one",
+        SEQUENTIAL_SWITCH,
+        "sequential",
+    ),
+    Ablation("clipping of exploration", CLIP_SWITCH, False),
+)
+
+
+def config_value(value: Any) -> str:
+    """A setting as ``--set`` reads it back (TOML: true/false, quoted strings)."""
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, str):
+        return f'"{value}"'
+    return str(value)
 
 
 @dataclass(frozen=True)
@@ -224,15 +255,22 @@ def plan_studies(
                     extra={"gene": gene, "value": value},
                 )
             )
-    if contrasts.headline is not None and _has_field(ablation_exp, GAMES_PER_RUN):
-        variants = {FOUND: found, **{v.name: {**found, **v.changes} for v in contrasts.variants}}
-        labels = {FOUND: "found genes", **{v.name: v.label for v in contrasts.variants}}
-        default = _get_field(ablation_exp, GAMES_PER_RUN)
-        for setting in dict.fromkeys((default, 1)):
-            # the config's own setting is an ordinary study, shared with a contrast where the
-            # scale and the run count agree
-            prefix = "" if setting == default else f"games_per_run_{setting}-"
-            overrides = () if setting == default else (f"{GAMES_PER_RUN}={setting}",)
+    if contrasts.headline is None:
+        return studies
+    variants = {FOUND: found, **{v.name: {**found, **v.changes} for v in contrasts.variants}}
+    labels = {FOUND: "found genes", **{v.name: v.label for v in contrasts.variants}}
+    for ablation in ABLATIONS:
+        if not _has_field(ablation_exp, ablation.switch):
+            continue
+        default = _get_field(ablation_exp, ablation.switch)
+        for setting in dict.fromkeys((default, ablation.alternative)):
+            # the config's own setting is an ordinary study, shared with a contrast (and the
+            # other ablations) where the scale and the run count agree
+            own = setting == default
+            leaf = ablation.switch.rsplit(".", 1)[-1]
+            word = str(setting).lower() if isinstance(setting, bool) else str(setting)
+            prefix = "" if own else f"{leaf}_{word}-"
+            overrides = () if own else (f"{ablation.switch}={config_value(setting)}",)
             for name in contrasts.headline:
                 studies.append(
                     Study(
@@ -244,7 +282,7 @@ def plan_studies(
                         variants[name],
                         plan.ablation_runs,
                         overrides,
-                        extra={"switch": GAMES_PER_RUN, "setting": setting},
+                        extra={"switch": ablation.switch, "setting": setting},
                     )
                 )
     return studies
@@ -513,6 +551,7 @@ def check_scales(game: GameLearning, rep_scale: str) -> None:
 
 
 __all__ = [
+    "ABLATIONS",
     "PLANS",
     "SCALES",
     "Plan",

@@ -190,23 +190,27 @@ def _ablations(
     contrasts = R.game_contrasts(rep.game)
     exp = rep.experiment(rep.plan.ablation_scale)
     out: list[dict[str, Any]] = []
-    runs = [s for s in studies if s.role == "ablation"]
-    entry: dict[str, Any] = {
-        "name": "games side by side, updates summed",
-        "switch": R.GAMES_PER_RUN,
-        "scale": rep.plan.ablation_scale,
-    }
-    if contrasts.headline is None:
-        out.append({**entry, "status": NOT_AVAILABLE, "why": "the game has no headline contrast"})
-    elif not R._has_field(exp, R.GAMES_PER_RUN):
-        why = f"the {rep.game.name}'s learner plays one game per run (no {R.GAMES_PER_RUN})"
-        out.append({**entry, "status": "not applicable", "why": why})
-    else:
+    for ablation in R.ABLATIONS:
+        entry: dict[str, Any] = {
+            "name": ablation.name,
+            "switch": ablation.switch,
+            "scale": rep.plan.ablation_scale,
+        }
+        if contrasts.headline is None:
+            why = "the game has no headline contrast"
+            out.append({**entry, "status": NOT_AVAILABLE, "why": why})
+            continue
+        if not R._has_field(exp, ablation.switch):
+            why = f"the {rep.game.name}'s learner has no {ablation.switch}: it does not deviate so"
+            out.append({**entry, "status": "not applicable", "why": why})
+            continue
+        runs = [s for s in studies if s.role == "ablation" and s.extra["switch"] == ablation.switch]
         rows = []
         a_name, b_name = contrasts.headline
         for setting in dict.fromkeys(s.extra["setting"] for s in runs):
-            ka = next(s.key for s in runs if s.variant == a_name and s.extra["setting"] == setting)
-            kb = next(s.key for s in runs if s.variant == b_name and s.extra["setting"] == setting)
+            side = [s for s in runs if s.extra["setting"] == setting]
+            ka = next(s.key for s in side if s.variant == a_name)
+            kb = next(s.key for s in side if s.variant == b_name)
             rows.append(
                 {
                     "setting": setting,
@@ -219,29 +223,6 @@ def _ablations(
             )
         total = exp.train.episodes
         out.append({**entry, "status": "run", "total_games_per_run": total, "rows": rows})
-    hierarchical_shared = rep.game.name == "room"
-    if hierarchical_shared:
-        out.append(
-            {
-                "name": "shared HLP: synchronous update of all robots against a sequential one",
-                "switch": R.SEQUENTIAL_SWITCH,
-                "scale": rep.plan.ablation_scale,
-                "status": "not run",
-                "why": "the hierarchical trainer offers no switch (no "
-                f"{R.SEQUENTIAL_SWITCH}): every robot's update of a step is computed from the "
-                "weights before the step and the updates are summed",
-            }
-        )
-    out.append(
-        {
-            "name": "clipping of exploration",
-            "switch": R.CLIP_SWITCH,
-            "scale": rep.plan.ablation_scale,
-            "status": "not run",
-            "why": f"no config switch (no {R.CLIP_SWITCH}): the explored action is always "
-            "clipped to the output limits and the actor update uses the clipped u' - u",
-        }
-    )
     return out
 
 

@@ -52,6 +52,12 @@ class HallwayLearner:
         lo_open=True,
     )
 
+    clip_exploration: bool = setting(
+        True,
+        "the actor update's exploration term is the clipped u' - u (true), or the noise drawn"
+        " (false; the reference's procedure does not say; the force is clipped either way)",
+    )
+
     def ranges(self) -> list[tuple[float, float]]:
         return [self.position_range, self.velocity_range, self.relative_range, self.velocity_range]
 
@@ -122,6 +128,7 @@ def train(
         alpha=exp.learner.alpha,
         beta=exp.learner.beta,
         output_limits=(-limit, limit),
+        clip_exploration=exp.learner.clip_exploration,
     )
     streams = [np.random.default_rng(s) for s in seeds]
     starts = np.stack([env.sample_starts(rng, episodes) for rng in streams])  # (runs, episodes, 2)
@@ -157,8 +164,9 @@ def train(
                 noise[:, 2 * r : 2 * r + 2] = rng.standard_normal((NOISE_BLOCK, 2))
             noise_pos = 0
         u, value, weights = facl.act(flat, strength)
-        u_taken = facl.explore(u, noise[noise_pos])
+        drawn = noise[noise_pos]
         noise_pos += 1
+        u_taken = facl.explore(u, drawn)
         check_finite(u_taken, control_step, describe, "action")  # before MuJoCo sees it
         step = env.step(u_taken.reshape(runs, 2), ids)
         env_steps += n_active * substeps
@@ -175,7 +183,7 @@ def train(
             weights,
             step.reward.reshape(-1),
             value_next,
-            u_taken - u,
+            facl.exploration(u, u_taken, drawn),
             learning,
         )
         check_finite(delta, control_step, describe, "TD error")

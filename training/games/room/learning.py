@@ -97,6 +97,12 @@ class RoomLearner(HLPLearner):
     door_range: float = setting(
         11.5, "the door distance is read on [0, this], m (assumed)", lo=0.0, lo_open=True
     )
+    hlp_update: str = setting(
+        "synchronous",
+        "how the robots' TD steps of one decision round update the shared HLP: all from the"
+        " weights before the round, summed (synchronous), or robot by robot (sequential)",
+        choices=("synchronous", "sequential"),
+    )
 
 
 @dataclass(frozen=True)
@@ -216,6 +222,7 @@ def task(exp: RoomExperiment) -> HierarchicalTask:
         choose=lambda output: choose_go(output).reshape(-1, N_ROBOTS),
         heading=lambda llps, env, go: llps.heading(np.full(go.shape, GO_LLP), env.agent_xy()),
         step=_step,
+        sequential=exp.learner.hlp_update == "sequential",
     )
 
 
