@@ -122,6 +122,17 @@ def test_bad_input_gives_one_line_and_exit_2(args, needle, tmp_path):
     assert "Traceback" not in result.stderr
 
 
+@pytest.mark.parametrize(
+    ("game", "period"), [("room", 0.1), ("stag_hunt", 0.2)], ids=["room", "stag_hunt"]
+)
+def test_a_decision_period_off_the_control_clock_is_one_line(game, period, tmp_path):
+    args = ["--set", f"game.decision_period={period}", "--out", str(tmp_path / "x")]
+    result = run_cli("train", game, *args)
+    assert result.returncode == 2
+    assert f"decision_period ({period}) must be a positive multiple" in result.stderr
+    assert "Traceback" not in result.stderr
+
+
 def test_unknown_game_and_malformed_toml(tmp_path):
     result = run_cli("train", "chess")
     assert result.returncode == 2 and "unknown game 'chess'" in result.stderr

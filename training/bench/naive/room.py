@@ -32,9 +32,7 @@ Run it alone with ``python -m training.bench.naive.room --seconds 10``.
 
 from __future__ import annotations
 
-import argparse
 import cmath
-import json
 import math
 import time
 
@@ -42,27 +40,8 @@ import mujoco
 import numpy as np
 
 from altruism_mj.games.room import AGENTS, CRASH_PARK, DOOR, EXIT_PARK, EXIT_Y, build_model
-from training.config import load_experiment
+from training.bench.naive.common import DenseFuzzy, run_main
 from training.games.room.learning import RoomExperiment, low_level_policies
-
-
-class DenseFuzzy:
-    """Triangular partitions over each input; firing of every rule as one dense vector."""
-
-    def __init__(self, ranges, mfs):
-        self.lo = np.array([r[0] for r in ranges], dtype=float)
-        self.hi = np.array([r[1] for r in ranges], dtype=float)
-        self.centres = [np.linspace(lo, hi, mfs) for lo, hi in ranges]
-        self.widths = [c[1] - c[0] for c in self.centres]
-        self.n_rules = mfs ** len(ranges)
-
-    def firing(self, x):
-        x = np.clip(x, self.lo, self.hi)
-        phi = np.ones(1)
-        for xi, c, width in zip(x, self.centres, self.widths, strict=True):
-            mu = np.maximum(0.0, 1.0 - np.abs(xi - c) / width)
-            phi = np.outer(phi, mu).ravel()  # rule index in C order, as the package's grid
-        return phi / phi.sum()
 
 
 class SharedHLP:
@@ -298,17 +277,5 @@ def train_naive(exp: RoomExperiment, seconds: float, seed: int = 0) -> dict:
     return {"physics_steps": steps, "seconds": wall, "episodes": episodes}
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--config", default="configs/room/quick.toml")
-    parser.add_argument("--seconds", type=float, default=10.0)
-    parser.add_argument("--seed", type=int, default=0)
-    args = parser.parse_args()
-    exp = load_experiment(RoomExperiment, args.config)
-    result = train_naive(exp, args.seconds, args.seed)
-    result["steps_per_s"] = result["physics_steps"] / result["seconds"]
-    print(json.dumps(result))
-
-
 if __name__ == "__main__":
-    main()
+    run_main(__doc__.splitlines()[0], RoomExperiment, "configs/room/quick.toml", train_naive)

@@ -20,9 +20,7 @@ Run it alone with ``python -m training.bench.naive.stag_hunt --seconds 10``.
 
 from __future__ import annotations
 
-import argparse
 import cmath
-import json
 import math
 import time
 
@@ -30,29 +28,10 @@ import mujoco
 import numpy as np
 
 from altruism_mj.games.stag_hunt import AGENTS, build_model
-from training.config import load_experiment
+from training.bench.naive.common import DenseFuzzy, run_main
 from training.games.stag_hunt.learning import StagHuntExperiment, low_level_policies
 
 NONE, STAG, BERRIES = 0, 1, 2
-
-
-class DenseFuzzy:
-    """Triangular partitions over each input; firing of every rule as one dense vector."""
-
-    def __init__(self, ranges, mfs):
-        self.lo = np.array([r[0] for r in ranges], dtype=float)
-        self.hi = np.array([r[1] for r in ranges], dtype=float)
-        self.centres = [np.linspace(lo, hi, mfs) for lo, hi in ranges]
-        self.widths = [c[1] - c[0] for c in self.centres]
-        self.n_rules = mfs ** len(ranges)
-
-    def firing(self, x):
-        x = np.clip(x, self.lo, self.hi)
-        phi = np.ones(1)
-        for xi, c, width in zip(x, self.centres, self.widths, strict=True):
-            mu = np.maximum(0.0, 1.0 - np.abs(xi - c) / width)
-            phi = np.outer(phi, mu).ravel()
-        return phi / phi.sum()
 
 
 class DenseHLP:
@@ -219,17 +198,7 @@ def train_naive(exp: StagHuntExperiment, seconds: float, seed: int = 0) -> dict:
     return {"physics_steps": steps, "seconds": wall, "episodes": episodes}
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--config", default="configs/stag_hunt/quick.toml")
-    parser.add_argument("--seconds", type=float, default=10.0)
-    parser.add_argument("--seed", type=int, default=0)
-    args = parser.parse_args()
-    exp = load_experiment(StagHuntExperiment, args.config)
-    result = train_naive(exp, args.seconds, args.seed)
-    result["steps_per_s"] = result["physics_steps"] / result["seconds"]
-    print(json.dumps(result))
-
-
 if __name__ == "__main__":
-    main()
+    run_main(
+        __doc__.splitlines()[0], StagHuntExperiment, "configs/stag_hunt/quick.toml", train_naive
+    )
