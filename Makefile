@@ -5,13 +5,15 @@ BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 SEED ?= 0
 
-.PHONY: help setup demo test lint format bench clean
+.PHONY: help setup demo test lint format bench clean reproduce
 
 help:
 	@echo "make demo   set up, then tune the hallway at quick scale (plots + test video in runs/demo, media/)"
 	@echo "make test   set up, then lint and run the test suite"
 	@echo "make lint   ruff check, format check and mypy over altruism_mj/ and training/"
 	@echo "make bench  measure training throughput"
+	@echo "make reproduce GAME=hallway [SCALE=medium] [REPRO=runs/reproduce-GAME]"
+	@echo "            run (or resume) the study's experiments, then publish docs/reproduction/GAME.md"
 
 $(STAMP): pyproject.toml scripts/setup_system.sh
 	bash scripts/setup_system.sh
@@ -30,7 +32,7 @@ demo: setup
 	sed "s#(best/#(#g" runs/demo/report.md > media/hallway/report.md  # the media copy is flat
 
 test: setup lint
-	$(BIN)/python -m pytest -q
+	$(BIN)/python -m pytest -q -n auto --dist loadfile  # a worker per core; a file's fixtures stay on one
 
 lint: setup
 	$(BIN)/ruff check .
@@ -40,6 +42,16 @@ lint: setup
 format: setup
 	$(BIN)/ruff format .
 	$(BIN)/ruff check --fix .
+
+GAME ?= hallway
+SCALE ?= medium
+REPRO ?= runs/reproduce-$(GAME)
+reproduce: setup
+	if [ -f $(REPRO)/reproduce.json ]; then $(BIN)/altruism-mj reproduce $(GAME) --resume $(REPRO); \
+	else $(BIN)/altruism-mj reproduce $(GAME) --scale $(SCALE) --out $(REPRO); fi
+	rm -rf docs/reproduction/$(GAME) && mkdir -p docs/reproduction/$(GAME)
+	cp $(REPRO)/figures/*.png docs/reproduction/$(GAME)/
+	sed "s#(figures/#($(GAME)/#g" $(REPRO)/reproduction.md > docs/reproduction/$(GAME).md
 
 bench: setup
 	$(BIN)/altruism-mj bench --json runs/bench.json
