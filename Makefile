@@ -5,13 +5,14 @@ BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 SEED ?= 0
 
-.PHONY: help setup demo test lint format bench clean reproduce
+.PHONY: help setup demo test lint format bench sb3-example clean reproduce
 
 help:
 	@echo "make demo   set up, then tune the hallway at quick scale (plots + test video in runs/demo, media/)"
 	@echo "make test   set up, then lint and run the test suite"
 	@echo "make lint   ruff check, format check and mypy over altruism_mj/ and training/"
 	@echo "make bench  measure training throughput"
+	@echo "make sb3-example  PPO (Stable-Baselines3) on the hallway via SuperSuit and the vector API"
 	@echo "make reproduce GAME=hallway [SCALE=medium] [REPRO=runs/reproduce-GAME]"
 	@echo "            run (or resume) the study's experiments, then publish docs/reproduction/GAME.md"
 
@@ -55,6 +56,14 @@ reproduce: setup
 
 bench: setup
 	$(BIN)/altruism-mj bench --json runs/bench.json
+
+# torch==2.13.0 first: that pin takes the CPU build kept on this machine's disk, where a plain
+# 'torch' (asked for by stable-baselines3) would download a CUDA build of several GB
+sb3-example: setup
+	$(BIN)/python -m pip install -q torch==2.13.0
+	$(BIN)/python -m pip install -q -e '.[dev,ray,sb3]'
+	$(BIN)/python -m examples.sb3_ppo --env hallway --path supersuit --out runs/sb3_ppo/supersuit.json
+	$(BIN)/python -m examples.sb3_ppo --env hallway --path vector --out runs/sb3_ppo/vector.json
 
 clean:
 	rm -rf runs build dist *.egg-info

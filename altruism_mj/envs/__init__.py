@@ -13,10 +13,14 @@ that calls :func:`register`.
 Every game registered in :mod:`altruism_mj.games` whose spec declares an env is listed here
 too; :func:`register` adds an environment without a whole game.
 
-The PettingZoo classes step one game. Learners that want many games at once use the batched
-core directly, e.g. :class:`altruism_mj.games.hallway.HallwayBatch`: ``reset(ids, starts)``,
-``step(force (n, 2), ids) -> HallwayStep`` with ``reward``, ``terms``, ``terminated``,
-``truncated`` as ``(n, ...)`` arrays; the FACL trainers in ``training`` use exactly that.
+The PettingZoo classes step one game; they pickle and deep-copy (SuperSuit and any tool that
+ships an env to a worker by value copy them). Learners that want many games at once take
+:func:`make_vector`, a Gymnasium ``VectorEnv`` over the batched core in which every agent of
+every game is one sub-env (:mod:`altruism_mj.envs.vector`, docs/rl_libraries.md), or use the
+batched core directly, e.g. :class:`altruism_mj.games.hallway.HallwayBatch`:
+``reset(ids, starts)``, ``step(force (n, 2), ids) -> HallwayStep`` with ``reward``, ``terms``,
+``terminated``, ``truncated`` as ``(n, ...)`` arrays; the FACL trainers in ``training`` use
+exactly that.
 """
 
 from __future__ import annotations
@@ -79,6 +83,15 @@ def spec(name: str) -> EnvSpec:
 def make(name: str, **kwargs: Any) -> Any:
     """A PettingZoo ``ParallelEnv`` for ``name``; kwargs override the game's config fields."""
     return spec(name).entry_point(**kwargs)
+
+
+def make_vector(name: str, num_games: int, nthread: int = 0, **kwargs: Any) -> Any:
+    """A Gymnasium ``VectorEnv`` of ``num_games`` games of ``name`` in one MuJoCo batch, one
+    sub-env per agent of each game (:class:`~altruism_mj.envs.vector.GameVectorEnv`); kwargs
+    are those of :func:`make`."""
+    from altruism_mj.envs.vector import GameVectorEnv
+
+    return GameVectorEnv(make(name, **kwargs), num_games, nthread=nthread)
 
 
 def registered() -> list[str]:

@@ -2,10 +2,17 @@
 
 A wrapper holds a batched core of one environment (the same class the learners use), so the
 physics and the rules a PettingZoo user sees are exactly those the FACL trainers see.
+
+Envs pickle and deep-copy (SuperSuit, Ray and every tool that ships an env to a worker by value
+need it), although a ``mujoco.batch.Batch`` does not: the pickle holds the config, the core's
+array and scalar attributes and the batch's state rows (MuJoCo's integration state, warm start
+and time included), and unpickling builds a fresh core and writes them back, so a copy
+continues the same episode bit for bit (:func:`core_state`, :func:`restore_core`).
 """
 
 from __future__ import annotations
 
+import copy
 import weakref
 from typing import Any, ClassVar
 
@@ -17,6 +24,51 @@ from altruism_mj.config import from_mapping
 from altruism_mj.contract import GameSpec
 from altruism_mj.gl import offscreen_renderer
 
+#: env attributes that are rebuilt on unpickling instead of pickled (a batch, a GL context,
+#: and the game spec, whose policies are lambdas); every other attribute is pickled as is
+_REBUILT = ("_batch", "_renderer", "_close_at_exit", "spec")
+
+
+def core_state(core: Any) -> dict[str, Any]:
+    """What a batched core is beyond its config: its attributes and the physics state rows.
+
+    Every attribute is kept except the simulation itself and the objects bound to it (a robot
+    driver holds ``sim``); those are rebuilt from the config by :func:`restore_core`'s fresh
+    core. ``physics`` is ``sim.state`` (n_envs, nstate), the batch's integration state.
+    """
+    sim = core.sim
+    attributes = {
+        name: copy.deepcopy(value)
+        for name, value in vars(core).items()
+        if value is not sim and getattr(value, "sim", None) is not sim
+    }
+    return {"attributes": attributes, "physics": np.array(sim.state, copy=True)}
+
+
+def restore_core(core: Any, state: dict[str, Any]) -> None:
+    """Write :func:`core_state` into a fresh core built from the same config and ``n_envs``.
+
+    Arrays go back in place where the fresh one is writable and alike (so views and aliases
+    the core set up stay live); read-only arrays are the core's constants and stay as built.
+    The physics rows go last, over anything the attributes wrote into the simulation.
+    """
+    for name, value in state["attributes"].items():
+        fresh = getattr(core, name, None)
+        if isinstance(fresh, np.ndarray) and isinstance(value, np.ndarray):
+            if not fresh.flags.writeable:
+                continue
+            if fresh.shape == value.shape and fresh.dtype == value.dtype:
+                fresh[...] = value
+                continue
+        setattr(core, name, value)
+    physics = state["physics"]
+    if physics.shape != core.sim.state.shape:
+        raise ValueError(
+            f"physics state of shape {physics.shape} does not fit this core's "
+            f"{core.sim.state.shape}: the model or n_envs differ"
+        )
+    core.sim.state[...] = physics
+
 
 class BatchOfOneEnv(ParallelEnv):
     """A ParallelEnv over a batched core with ``n_envs = 1``.
@@ -24,15 +76,21 @@ class BatchOfOneEnv(ParallelEnv):
     A game's wrapper names its game (``game``: the :class:`~altruism_mj.contract.GameSpec` it
     wraps, which gives the config type, the core, the agents, the test set, the start shape
     and the reward terms), builds its spaces in :meth:`_spaces`, turns the agents' actions
-    into the core's in :meth:`_action` and writes ``state``. Shared here: construction, the
-    spaces, ``reset`` (random, given or test-set starts), ``step`` and its infos (the reward
-    terms, which sum exactly to the reward; R_ind as ``individual``; ``success``; and what
-    :meth:`_agent_infos` adds).
+    into the core's in :meth:`batch_action` and writes ``state``. Shared here: construction,
+    the spaces, ``reset`` (random, given or test-set starts), ``step`` and its infos (the
+    reward terms, which sum exactly to the reward; R_ind as ``individual``; ``success``; and
+    what :meth:`_agent_infos` adds), pickling and copying.
+
+    :meth:`batch_action` and :meth:`batch_observations` work on a core of any ``n_envs``:
+    this env calls them with its core of one, and
+    :class:`~altruism_mj.envs.vector.GameVectorEnv` with its core of N, so both see the same
+    actions and observations by construction.
     """
 
     metadata: ClassVar[dict[str, Any]] = {"render_modes": ["rgb_array"], "render_fps": 30}
     game: ClassVar[str]  # the registered GameSpec this env wraps
     _batch: Any
+    _renderer: Any  # a mujoco.Renderer once render() ran, else None
 
     def __init__(
         self,
@@ -62,6 +120,37 @@ class BatchOfOneEnv(ParallelEnv):
         """(action space, observation space, state space); the same for every agent."""
         raise NotImplementedError
 
+    @classmethod
+    def batch_action(cls, core: Any, actions: np.ndarray) -> Any:
+        """The core's action for all of ``core``'s games from the agents' actions stacked as
+        (n_envs, n_agents, *action shape); the default suits one number per agent (a force,
+        a heading) and gives the core (n_envs, n_agents) float64."""
+        actions = np.asarray(actions, dtype=np.float64)
+        return actions.reshape(actions.shape[0], actions.shape[1])
+
+    @classmethod
+    def batch_observations(cls, core: Any) -> np.ndarray:
+        """(n_envs, n_agents, obs size): every agent's observation in every game of ``core``."""
+        return core.observations()
+
+    def __getstate__(self) -> dict[str, Any]:
+        """The env without its batch, renderer and spec; the core's state goes separately."""
+        state = {k: v for k, v in self.__dict__.items() if k not in _REBUILT}
+        state["_core_state"] = core_state(self._batch)
+        return state
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        """Rebuild the core from the config, then write its state back (see the module)."""
+        from altruism_mj.games import game_spec
+
+        state = dict(state)
+        saved = state.pop("_core_state")
+        self.__dict__.update(state)
+        self.spec = game_spec(self.game)
+        self._renderer = None
+        self._batch = self.spec.make_core(saved["physics"].shape[0], self.config, nthread=1)
+        restore_core(self._batch, saved)
+
     def observation_space(self, agent: str) -> spaces.Space:
         return self._observation_space
 
@@ -87,12 +176,14 @@ class BatchOfOneEnv(ParallelEnv):
 
     def _observations(self) -> dict[str, np.ndarray]:
         """Each agent's row of the core's (1, n_agents, obs) observations."""
-        obs = self._batch.observations()[0]
+        obs = self.batch_observations(self._batch)[0]
         return {a: obs[i].copy() for i, a in enumerate(self.agent_names)}
 
     def _action(self, actions: dict[str, Any]) -> Any:
-        """The core's action for one game from the agents' actions."""
-        raise NotImplementedError
+        """The core's action for one game from the agents' actions: by default each agent's
+        first number (a force, a heading), through :meth:`batch_action`."""
+        first = [[float(np.asarray(actions[a]).reshape(-1)[0]) for a in self.agent_names]]
+        return self.batch_action(self._batch, np.array(first))
 
     def _agent_infos(self, result: Any) -> list[dict[str, Any]]:
         """Game-specific info entries per agent (none by default)."""
@@ -125,7 +216,7 @@ class BatchOfOneEnv(ParallelEnv):
             raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
         self.render_mode = render_mode
         self._camera, self._size = camera, (width, height)
-        self._renderer: Any = None
+        self._renderer = None
 
     def render(self) -> np.ndarray | None:
         """The current frame as (H, W, 3) uint8, rendered offscreen (OSMesa or EGL)."""

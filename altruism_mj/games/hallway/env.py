@@ -66,9 +66,6 @@ class HallwayEnv(BatchOfOneEnv):
         observation = spaces.Box(-np.inf, np.inf, shape=(4,), dtype=np.float64)
         return action, observation, spaces.Box(-np.inf, np.inf, shape=(4,), dtype=np.float64)
 
-    def _action(self, actions: dict[str, Any]) -> np.ndarray:
-        return np.array([[float(np.asarray(actions[a]).reshape(-1)[0]) for a in AGENTS]])
-
     def _agent_infos(self, result: Any) -> list[dict[str, Any]]:
         return [{"together": bool(result.success[0])} for _ in AGENTS]  # v0's name for success
 

@@ -73,8 +73,15 @@ class RoomEnv(BatchOfOneEnv):
         return spaces.Discrete(2), observation, state
 
     def _action(self, actions: dict[str, Any]) -> PlanarAction:
-        go = np.array([[int(np.asarray(actions.get(a, 0)).reshape(-1)[0]) == 1 for a in AGENTS]])
-        return PlanarAction(door_heading(self._batch.agent_xy()), go)
+        go = [[int(np.asarray(actions.get(a, 0)).reshape(-1)[0]) for a in AGENTS]]
+        return self.batch_action(self._batch, np.array(go))
+
+    @classmethod
+    def batch_action(cls, core: Any, actions: np.ndarray) -> PlanarAction:
+        """Go (1) or stop (anything else) per robot, (n_envs, 5); going heads for the door."""
+        actions = np.asarray(actions)
+        go = actions.reshape(actions.shape[0], actions.shape[1]).astype(np.int64) == 1
+        return PlanarAction(door_heading(core.agent_xy()), go)
 
     def _agent_infos(self, result: Any) -> list[dict[str, Any]]:
         exited, crashed = self._batch.exited()[0], self._batch.crashed()[0]

@@ -54,12 +54,12 @@ class StagHuntEnv(BatchOfOneEnv):
         low, high = np.r_[np.zeros(6), np.zeros(3)], np.r_[np.full(6, size), np.full(3, 2.0)]
         return action, observation, spaces.Box(low, high, dtype=np.float64)
 
-    def _observations(self) -> dict[str, np.ndarray]:
-        obs = np.clip(self._batch.observations()[0], 0.0, self.config.field_size)
-        return {a: obs.copy() for a in AGENTS}
-
-    def _action(self, actions: dict[str, Any]) -> np.ndarray:
-        return np.array([[float(np.asarray(actions[a]).reshape(-1)[0]) for a in AGENTS]])
+    @classmethod
+    def batch_observations(cls, core: Any) -> np.ndarray:
+        """Every agent sees the same six coordinates, clipped to the field (a committed agent
+        can stand just outside it)."""
+        xy = np.clip(core.observations(), 0.0, core.config.field_size)
+        return np.broadcast_to(xy[:, None], (xy.shape[0], len(AGENTS), xy.shape[1]))
 
     def _agent_infos(self, result: Any) -> list[dict[str, Any]]:
         committed = self._batch.committed[0]

@@ -47,7 +47,7 @@ def run_main(
     parser.add_argument("--seconds", type=float, default=10.0)
     parser.add_argument("--seed", type=int, default=0)
     args = parser.parse_args()
-    exp = load_experiment(experiment, args.config)
+    exp: Any = load_experiment(experiment, args.config)
     result = train_naive(exp, args.seconds, args.seed)
     result["steps_per_s"] = result["physics_steps"] / result["seconds"]
     print(json.dumps(result))
