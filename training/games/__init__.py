@@ -19,8 +19,7 @@ import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from types import ModuleType
-from typing import Any
+from typing import TYPE_CHECKING, Any, Generic, Protocol, TypedDict, TypeVar, Unpack
 
 import numpy as np
 
@@ -28,55 +27,163 @@ from altruism_mj.altruism import Altruism, measure, run_of_env
 from altruism_mj.contract import GameSpec, Policy
 from altruism_mj.errors import ConfigError
 from altruism_mj.plugins import Registry
-from training.learners.trained import fitness
+from training.config import GAConfig, RepeatConfig, TrainConfig
+from training.learners.trained import Rollout, TrainedBatch, fitness
+
+if TYPE_CHECKING:
+    from mujoco import MjModel
 
 GROUP = "altruism_mj.learning"
 
 
+# the types of a game's learning side ---------------------------------------------------------
+# A GameLearning is generic over its experiment type E and its test rollout type R, so that mypy
+# checks every part of a game against the others: the trainer and the evaluator take the
+# game's own experiment, the replay and the figures take what its evaluator returns.
+class Experiment(Protocol):
+    """What the GA, the repeat study and the CLI read of every game's experiment, a frozen
+    dataclass with these sections (the game's own ``game``, ``learner`` and ``hyper``)."""
+
+    @property
+    def game(self) -> Any: ...
+
+    @property
+    def learner(self) -> Any: ...
+
+    @property
+    def hyper(self) -> Any: ...
+
+    @property
+    def train(self) -> TrainConfig: ...
+
+    @property
+    def ga(self) -> GAConfig: ...
+
+    @property
+    def repeat(self) -> RepeatConfig: ...
+
+    @property
+    def test_version(self) -> int: ...
+
+
+E = TypeVar("E", bound=Experiment)
+R = TypeVar("R", bound=Rollout)
+E_contra = TypeVar("E_contra", bound=Experiment, contravariant=True)
+R_co = TypeVar("R_co", bound=Rollout, covariant=True)
+R_contra = TypeVar("R_contra", bound=Rollout, contravariant=True)
+
+
+class Train(Protocol[E_contra]):
+    """``train(exp, genes, seeds, progress=None)``: one batched training of ``len(genes)`` runs,
+    each from its own seed; ``progress`` is called with the episodes finished since its last
+    call."""
+
+    def __call__(
+        self,
+        exp: E_contra,
+        genes: Sequence[dict[str, float]],
+        seeds: Sequence[np.random.SeedSequence],
+        progress: Callable[[int], None] | None = None,
+    ) -> TrainedBatch: ...
+
+
+class Evaluate(Protocol[E_contra, R_co]):
+    """``evaluate(exp, actor, record=False)``: the greedy test games of every run in ``actor``
+    (runs, ...), with per-step traces when ``record``; ``passed`` is (runs, n_tests)."""
+
+    def __call__(self, exp: E_contra, actor: np.ndarray, record: bool = False) -> R_co: ...
+
+
+class Replay(Protocol[E_contra, R_contra]):
+    """``replay(exp, rollout, test)``: the model, frame times and per-frame qpos of one recorded
+    test game (run 0), for ``render``."""
+
+    def __call__(
+        self, exp: E_contra, rollout: R_contra, test: int
+    ) -> tuple[MjModel, np.ndarray, np.ndarray]: ...
+
+
+class Figures(Protocol[E_contra, R_contra]):
+    """``report(exp, rollout, test, out_dir)``: write one recorded test game's figures, return
+    their file names."""
+
+    def __call__(self, exp: E_contra, rollout: R_contra, test: int, out_dir: Path) -> list[str]: ...
+
+
+class LearningModule(Protocol[E, R_co]):
+    """What :meth:`GameLearning.from_module` requires of a game's learning module (a module
+    satisfies a Protocol by its attributes, so mypy checks the module itself). The optional
+    parts (``AGENTS``, ``replay``, ``greedy_policy``, ``selfish_policy``, ``learning_step``) are
+    read when present."""
+
+    @property
+    def EXPERIMENT(self) -> type[E]: ...
+
+    @property
+    def GENES(self) -> Sequence[str]: ...
+
+    @property
+    def train(self) -> Train[E]: ...
+
+    @property
+    def evaluate(self) -> Evaluate[E, R_co]: ...
+
+
+class FiguresModule(Protocol[E_contra, R_contra]):
+    """What :meth:`GameLearning.from_module` reads of a game's figures module."""
+
+    @property
+    def plot_test_game(self) -> Figures[E_contra, R_contra]: ...
+
+
 @dataclass(frozen=True)
-class GameLearning:
-    """How one game is trained and tested."""
+class GameLearning(Generic[E, R]):
+    """How one game is trained and tested; ``E`` is its experiment type, ``R`` its rollout."""
 
     name: str
-    experiment: type  # frozen dataclass with game/learner/hyper/train/ga sections
+    experiment: type[E]  # frozen dataclass with game/learner/hyper/train/ga/repeat sections
     agents: tuple[str, ...]
     genes: tuple[str, ...]
-    train: Callable[..., Any]  # (exp, genes, seeds, progress) -> trained batch with .actor
-    evaluate: Callable[..., Any]  # (exp, actor, record=False) -> rollout with .passed
-    report: Callable[..., list[str]] | None = None  # (exp, rollout, test, out_dir) -> files
-    replay: Callable[..., Any] | None = None  # (exp, rollout, test) -> (model, times, qpos)
-    build_model: Callable[..., Any] | None = None  # (exp.game) -> MjModel, to check configs early
+    train: Train[E]  # (exp, genes, seeds, progress=None) -> TrainedBatch
+    evaluate: Evaluate[E, R]  # (exp, actor, record=False) -> rollout with .passed
+    report: Figures[E, R] | None = None  # (exp, rollout, test, out_dir) -> files
+    replay: Replay[E, R] | None = None  # (exp, rollout, test) -> (model, times, qpos)
+    build_model: Callable[[Any], MjModel] | None = None  # (exp.game) -> MjModel, to check early
     outcome: str = "passed"  # what a good training episode is, for the training-curve label
     configs: Path | None = None  # folder of <scale>.toml; None: the shipped configs/<name>/
     #: ``greedy(exp, actor (n_envs, ...)) -> policy(env)``: the noise-free learned policy, one
     #: run's weights per environment; without it the summaries carry no altruism measures
-    greedy: Callable[[Any, np.ndarray], Policy] | None = None
+    greedy: Callable[[E, np.ndarray], Policy] | None = None
     #: ``selfish(exp, n_envs) -> policy(env)``: the selfish counterpart of ``greedy`` (a
     #: hierarchical learner keeps its learned low-level steering and turns only its choice
     #: selfish); None: the game's scripted selfish policy (``GameSpec.selfish``)
-    selfish: Callable[[Any, int], Policy] | None = None
+    selfish: Callable[[E, int], Policy] | None = None
     spec: str | None = None  # the benchmark GameSpec's name; None: ``name``
     #: ``certified(exp) -> bool``: whether the test set was certified for this experiment (the
     #: room: for its learned go LLP); None: the game cannot tell
-    certified: Callable[[Any], bool] | None = None
+    certified: Callable[[E], bool] | None = None
     #: module of a naive baseline for ``bench`` (``train_naive(exp, seconds, seed)``); None:
     #: ``training.bench.naive.<name>`` when that module exists
     naive: str | None = None
     #: ``learning_step(exp) -> seconds`` between two learning steps (the hallway's control
     #: period, an HLP's decision period); with ``exp.learner.gamma_step`` it converts gammas
-    learning_step: Callable[[Any], float] | None = None
+    learning_step: Callable[[E], float] | None = None
 
     @classmethod
     def from_module(
-        cls, name: str, learning: ModuleType, figures: ModuleType | None = None, **fields: Any
-    ) -> GameLearning:
+        cls,
+        name: str,
+        learning: LearningModule[E, R],
+        figures: FiguresModule[E, R] | None = None,
+        **fields: Unpack[LearningFields[E, R]],
+    ) -> GameLearning[E, R]:
         """The entry of a learning module that follows the convention, so a game's package
         declares only what is its own: ``EXPERIMENT``, ``AGENTS``, ``GENES``, ``train``,
         ``evaluate`` and ``replay``, optionally ``greedy_policy`` and ``selfish_policy``, and the
-        figures module's ``plot_test_game``; ``fields`` add or override the rest."""
+        figures module's ``plot_test_game``; ``fields`` add or override the rest (typed as the
+        fields are, so mypy checks them as well)."""
         found: dict[str, Any] = {
             "experiment": learning.EXPERIMENT,
-            "agents": tuple(getattr(learning, "AGENTS", ())) or _spec_agents(fields, name),
             "genes": tuple(learning.GENES),
             "train": learning.train,
             "evaluate": learning.evaluate,
@@ -86,9 +193,11 @@ class GameLearning:
             "learning_step": getattr(learning, "learning_step", None),
             "report": None if figures is None else figures.plot_test_game,
         }
+        if "agents" not in fields:  # read the benchmark's registry only when needed
+            found["agents"] = tuple(getattr(learning, "AGENTS", ())) or _spec_agents(fields, name)
         return cls(name=name, **{**found, **fields})
 
-    def discounts(self, exp: Any, genes: dict[str, float]) -> dict[str, Any] | None:
+    def discounts(self, exp: E, genes: dict[str, float]) -> dict[str, Any] | None:
         """Each gamma gene as stated, per learning step and as a horizon in seconds."""
         if self.learning_step is None:
             return None
@@ -97,7 +206,7 @@ class GameLearning:
         gamma_step = getattr(exp.learner, "gamma_step", None)
         return describe(genes, gamma_step, self.learning_step(exp))
 
-    def check(self, exp: Any) -> None:
+    def check(self, exp: E) -> None:
         """Build the game's model once, so a bad robot or scene fails before any work starts."""
         build = self.build_model
         if build is None:
@@ -116,23 +225,47 @@ class GameLearning:
             return None
 
 
-def _spec_agents(fields: dict[str, Any], name: str) -> tuple[str, ...]:
+class LearningFields(TypedDict, Generic[E, R], total=False):
+    """The fields of :class:`GameLearning` but its name, as :meth:`GameLearning.from_module`'s
+    keywords (tests/test_flat_trainer.py checks that the two lists agree)."""
+
+    experiment: type[E]
+    agents: tuple[str, ...]
+    genes: tuple[str, ...]
+    train: Train[E]
+    evaluate: Evaluate[E, R]
+    report: Figures[E, R] | None
+    replay: Replay[E, R] | None
+    build_model: Callable[[Any], MjModel] | None
+    outcome: str
+    configs: Path | None
+    greedy: Callable[[E, np.ndarray], Policy] | None
+    selfish: Callable[[E, int], Policy] | None
+    spec: str | None
+    certified: Callable[[E], bool] | None
+    naive: str | None
+    learning_step: Callable[[E], float] | None
+
+
+def _spec_agents(fields: LearningFields[Any, Any], name: str) -> tuple[str, ...]:
     """The agents of the benchmark side, for a learning module that does not name them."""
     from altruism_mj.games import game_spec
 
     return tuple(game_spec(fields.get("spec") or name).agents)
 
 
-LEARNING: Registry[GameLearning] = Registry(GROUP, GameLearning)
+LEARNING: Registry[GameLearning[Any, Any]] = Registry(GROUP, GameLearning)
 _REGISTRY = LEARNING.entries  # the registered entries by name (tests remove what they add)
+G = TypeVar("G", bound=GameLearning[Any, Any])
 
 
-def register(game: GameLearning) -> GameLearning:
-    """Add (or replace) a game's learning side; returns it."""
-    return LEARNING.register(game)
+def register(game: G) -> G:
+    """Add (or replace) a game's learning side; returns it (with its types)."""
+    LEARNING.register(game)
+    return game
 
 
-def get_game(name: str) -> GameLearning:
+def get_game(name: str) -> GameLearning[Any, Any]:
     return LEARNING.get(name)
 
 

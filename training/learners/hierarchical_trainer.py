@@ -33,22 +33,22 @@ from training.config import GAConfig, RepeatConfig, TrainConfig
 from training.learners.discount import per_learning_step
 from training.learners.fuzzy import FuzzyGrid
 from training.learners.hierarchical import HighLevelPolicy, LLPConfig, LowLevelPolicies, SlotFACL
+from training.learners.settings import FACLSettings
 from training.learners.trained import TrainedBatch, genes_arrays
 
 NOISE_BLOCK = 256  # control steps of noise drawn per run at a time
 
 
 @dataclass(frozen=True)
-class HLPLearner:
+class HLPLearner(FACLSettings):
     """The high-level FACL settings of every hierarchical game, and its LLPs' training.
 
     The defaults are the stag hunt's (SPEC 2.2); a game subclasses this to change them or to add
-    the ranges of its own inputs.
+    the ranges of its own inputs. The learning rates, ``gamma_step`` and ``clip_exploration``
+    are every FACL's (:class:`~training.learners.settings.FACLSettings`).
     """
 
     mfs: int = setting(4, "HLP membership functions per input (SPEC: 4, so 4^6 = 4096 rules)", lo=2)
-    alpha: float = setting(0.1, "HLP critic learning rate (SPEC: 0.1)", lo=0.0)
-    beta: float = setting(0.05, "HLP actor learning rate (SPEC: 0.05)", lo=0.0)
     output_limit: float = setting(
         1.0, "HLP output limits +-this; the output's sign picks the choice", lo=0.0, lo_open=True
     )
@@ -56,18 +56,6 @@ class HLPLearner:
         8, "games each run plays side by side, all updating the run's HLPs", lo=1
     )
     llp: LLPConfig = field(default_factory=LLPConfig)
-    gamma_step: float | None = setting(
-        None,
-        "seconds the gamma genes are stated per (the reference's HLPs: 3.0, one decision);"
-        " unset: per learning step. The learner uses gamma ** (learning step / gamma_step)",
-        lo=0.0,
-        lo_open=True,
-    )
-    clip_exploration: bool = setting(
-        True,
-        "the actor update's exploration term is the clipped u' - u (true), or the noise drawn"
-        " (false; the reference's procedure does not say; the output is clipped either way)",
-    )
 
 
 class HierarchicalGame(Protocol):

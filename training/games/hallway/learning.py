@@ -1,14 +1,15 @@
 """Flat FACL on the Continuous Hallway: each agent has its own actor and critic (SPEC 2.1).
 
-A batch holds R independent runs (GA members or repeat seeds). Learners are laid out
-run-major, learner = 2 * run + agent. Each run draws its exploration noise and training starts
-from its own random stream, so a run's result depends only on its genes and its seed, never
-on which other runs share the batch.
+Training is the shared flat trainer (:func:`training.learners.flat_trainer.train_flat`) on the
+hallway's :func:`task`: a batch holds R independent runs (GA members or repeat seeds), learners
+laid out run-major, learner = 2 * run + agent, each run drawing its exploration noise and
+training starts from its own random stream, so a run's result depends only on its genes and its
+seed, never on which other runs share the batch. This module adds the experiment, the greedy
+policy, the test games and their replay.
 """
 
 from __future__ import annotations
 
-import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
@@ -20,22 +21,21 @@ from altruism_mj.games.hallway import HallwayBatch, HallwayConfig
 from altruism_mj.games.hallway.testset import HALLWAY_VERSION, hallway_tests
 from altruism_mj.play import play
 from training.config import GAConfig, RepeatConfig, TrainConfig
-from training.learners.discount import per_learning_step
-from training.learners.facl import FACL, check_finite
+from training.learners.flat_trainer import FlatTask, train_flat
 from training.learners.fuzzy import FuzzyGrid
-from training.learners.trained import TrainedBatch, genes_arrays
+from training.learners.settings import FACLSettings
+from training.learners.trained import TrainedBatch
 
 GENES = ("gamma_sharon", "gamma_diana", "w", "sigma")
-NOISE_BLOCK = 512  # control steps of noise drawn per run at a time
 
 
 @dataclass(frozen=True)
-class HallwayLearner:
-    """Fuzzy inputs and learning rates of each agent's FACL."""
+class HallwayLearner(FACLSettings):
+    """Fuzzy inputs and output limit of each agent's FACL; the learning rates, ``gamma_step``
+    and ``clip_exploration`` are every FACL's (:class:`training.learners.settings.FACLSettings`).
+    """
 
     mfs: int = setting(7, "membership functions per input (SPEC: 7, so 7^4 = 2401 rules)", lo=2)
-    alpha: float = setting(0.1, "critic learning rate (SPEC: 0.1)", lo=0.0)
-    beta: float = setting(0.05, "actor learning rate (SPEC: 0.05)", lo=0.0)
     position_range: tuple[float, float] = setting((0.0, 15.0), "own position input range, m")
     velocity_range: tuple[float, float] = setting(
         (-1.0, 8.0), "velocity input range (own and partner), m/s"
@@ -44,19 +44,6 @@ class HallwayLearner:
         (-5.0, 5.0), "partner-minus-own position input range, m"
     )
     force_limit: float = setting(3.0, "actor output limit, N (SPEC: 3)", lo=0.0, lo_open=True)
-    gamma_step: float | None = setting(
-        None,
-        "seconds the gamma genes are stated per (the reference's hallway: 0.001, one iteration);"
-        " unset: per learning step. The learner uses gamma ** (learning step / gamma_step)",
-        lo=0.0,
-        lo_open=True,
-    )
-
-    clip_exploration: bool = setting(
-        True,
-        "the actor update's exploration term is the clipped u' - u (true), or the noise drawn"
-        " (false; the reference's procedure does not say; the force is clipped either way)",
-    )
 
     def ranges(self) -> list[tuple[float, float]]:
         return [self.position_range, self.velocity_range, self.relative_range, self.velocity_range]
@@ -85,10 +72,6 @@ class HallwayExperiment:
     test_version: int = setting(HALLWAY_VERSION, "version of the fixed test set", lo=1)
 
 
-class TrainedHallway(TrainedBatch):
-    """The hallway: actor and critic (runs, 2, n_rules), one FACL per agent."""
-
-
 def learning_step(exp: HallwayExperiment) -> float:
     """Seconds between two learning steps: each FACL updates every control period."""
     return exp.game.control_period
@@ -98,133 +81,32 @@ def make_grid(learner: HallwayLearner) -> FuzzyGrid:
     return FuzzyGrid(learner.ranges(), learner.mfs)
 
 
+def task(exp: HallwayExperiment) -> FlatTask[HallwayBatch]:
+    """The hallway's part of the flat trainer: the core's observations are the grid's inputs
+    (own x, own v, partner x - own x, partner v), forces within +-force_limit, and only the
+    crossing of the line ends an agent's episode."""
+    limit = exp.learner.force_limit
+    return FlatTask(
+        exp=exp,
+        core=HallwayBatch,
+        grid=make_grid(exp.learner),
+        gamma_genes=("gamma_sharon", "gamma_diana"),
+        output_limits=(-limit, limit),
+        learning_step=learning_step(exp),
+    )
+
+
 def train(
     exp: HallwayExperiment,
     genes: Sequence[dict[str, float]],
     seeds: Sequence[np.random.SeedSequence],
     progress: Callable[[int], None] | None = None,
-) -> TrainedHallway:
+) -> TrainedBatch:
     """Train ``len(genes)`` runs in one batch, each for ``exp.train.episodes`` episodes.
 
     ``progress`` is called with the number of episodes finished since its last call.
     """
-    start_time = time.perf_counter()
-    runs = len(genes)
-    episodes = exp.train.episodes
-    g = genes_arrays(genes, GENES)
-    env = HallwayBatch(runs, exp.game, nthread=exp.train.threads)
-    env.w = g["w"].copy()
-    grid = make_grid(exp.learner)
-    limit = exp.learner.force_limit
-    facl = FACL(
-        grid,
-        2 * runs,
-        gamma=per_learning_step(
-            np.stack([g["gamma_sharon"], g["gamma_diana"]], axis=1).ravel(),
-            exp.learner.gamma_step,
-            learning_step(exp),
-        ),
-        sigma=np.repeat(g["sigma"], 2),
-        alpha=exp.learner.alpha,
-        beta=exp.learner.beta,
-        output_limits=(-limit, limit),
-        clip_exploration=exp.learner.clip_exploration,
-    )
-    streams = [np.random.default_rng(s) for s in seeds]
-    starts = np.stack([env.sample_starts(rng, episodes) for rng in streams])  # (runs, episodes, 2)
-    noise = np.empty((NOISE_BLOCK, runs * 2))  # step-major: one step's noise is one row
-    noise_pos = NOISE_BLOCK
-
-    episode = np.zeros(runs, dtype=np.int64)
-    success = np.zeros((runs, episodes), dtype=bool)
-    episode_steps = np.zeros((runs, episodes), dtype=np.int64)
-    active = np.ones(runs, dtype=bool)
-    n_active = runs
-    all_runs = np.arange(runs)
-    substeps = env.sim.substeps
-    env.reset(all_runs, starts[:, 0])
-    offsets = grid.corner_offsets(facl.flat_index(np.zeros((2 * runs, 1), dtype=np.int64)))
-    flat, strength = _fire(grid, offsets, env)
-    env_steps = 0
-    control_step = 0
-
-    def describe(learners: np.ndarray) -> str:
-        runs_hit = sorted({int(i) // 2 for i in learners})
-        return "; ".join(
-            f"run {r} (genes {dict(genes[r])}, episode {episode[r]})" for r in runs_hit
-        )
-
-    # The hot loop: one control step of every active run per pass, a few dozen numpy calls on
-    # (runs, 2) arrays. While every run is active (all but the last episodes), the masks are
-    # skipped (None): they would select everything.
-    ids = learning = None
-    while n_active:
-        if noise_pos == NOISE_BLOCK:
-            for r, rng in enumerate(streams):  # once per NOISE_BLOCK steps, not per step
-                noise[:, 2 * r : 2 * r + 2] = rng.standard_normal((NOISE_BLOCK, 2))
-            noise_pos = 0
-        u, value, weights = facl.act(flat, strength)
-        drawn = noise[noise_pos]
-        noise_pos += 1
-        u_taken = facl.explore(u, drawn)
-        check_finite(u_taken, control_step, describe, "action")  # before MuJoCo sees it
-        step = env.step(u_taken.reshape(runs, 2), ids)
-        env_steps += n_active * substeps
-        flat_next, strength_next = _fire(grid, offsets, env)
-        value_next = facl.value(flat_next, strength_next)
-        done = step.terminated | step.truncated
-        any_done = np.count_nonzero(done) > 0
-        if any_done:  # V(s') = 0 for terminal transitions
-            value_next = np.where(np.repeat(step.terminated, 2), 0.0, value_next)
-        delta = facl.learn(
-            flat,
-            strength,
-            value,
-            weights,
-            step.reward.reshape(-1),
-            value_next,
-            facl.exploration(u, u_taken, drawn),
-            learning,
-        )
-        check_finite(delta, control_step, describe, "TD error")
-        control_step += 1
-
-        if any_done:
-            finished = np.flatnonzero(done)
-            success[finished, episode[finished]] = step.success[finished]
-            episode_steps[finished, episode[finished]] = env.steps[finished]
-            episode[finished] += 1
-            if progress is not None:
-                progress(len(finished))
-            active &= episode < episodes
-            restart = finished[episode[finished] < episodes]
-            if len(restart) < len(finished):  # some runs are done: mask them from now on
-                n_active = int(active.sum())
-                ids = all_runs[active]
-                learning = np.repeat(active, 2)
-            if len(restart):
-                env.reset(restart, starts[restart, episode[restart]])
-                rows = (2 * restart[:, None] + np.arange(2)).reshape(-1)
-                index, strength_rows = grid.fire(env.observations()[restart].reshape(-1, 4))
-                flat_next[rows] = index + rows[:, None] * grid.n_rules  # only they moved
-                strength_next[rows] = strength_rows
-        flat, strength = flat_next, strength_next
-
-    return TrainedHallway(
-        actor=facl.actor.reshape(runs, 2, -1).copy(),
-        critic=facl.critic.reshape(runs, 2, -1).copy(),
-        genes=[dict(m) for m in genes],
-        success=success,
-        episode_steps=episode_steps,
-        env_steps=env_steps,
-        wall_seconds=time.perf_counter() - start_time,
-        substeps=env.sim.substeps,
-    )
-
-
-def _fire(grid: FuzzyGrid, offsets: np.ndarray, env: HallwayBatch) -> tuple[np.ndarray, np.ndarray]:
-    """Fired rules of every agent as indices into the FACL's flat tables, and strengths."""
-    return grid.fire(env.observations().reshape(-1, 4), offsets)
+    return train_flat(task(exp), genes, seeds, progress)
 
 
 @dataclass

@@ -1,0 +1,246 @@
+"""One trainer for the flat FACL games: one actor-critic per agent over the raw inputs (SPEC 2.1).
+
+The hallway and the merge example train the same way; what differs is said by a small per-game
+:class:`FlatTask`: the batched core, the fuzzy grid and how the core's observations become its
+inputs, the agents' discount genes, the output limits, how the actions are shaped for the core's
+step, and whether an agent that has finished its part of a game (the merge's crossing agents)
+ends its own learner's episode early.
+
+A batch holds R runs (GA members or repeat seeds), one game each. Learners are laid out
+run-major, learner = agents * run + agent. Each run draws its exploration noise and its training
+starts from its own stream, so its result depends only on its genes and seed, never on which
+other runs share the batch. Every flat game's genes are one discount per agent
+(``gamma_genes``), ``w`` (the core's self-interest weight) and ``sigma`` (the noise std).
+
+Speed: a control step of every run is one pass of the loop below, a few dozen numpy calls on
+(runs, agents) arrays, whatever R is; nothing loops over runs, agents or rules in it. See the
+comments there for what keeps it short.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any, Generic, Protocol, TypeVar
+
+import numpy as np
+
+from altruism_mj.contract import GameStep
+from training.learners.discount import per_learning_step
+from training.learners.facl import FACL, check_finite
+from training.learners.fuzzy import FuzzyGrid
+from training.learners.settings import FACLSettings
+from training.learners.trained import TrainedBatch, genes_arrays
+
+if TYPE_CHECKING:
+    from altruism_mj.physics import BatchedSim
+    from training.config import TrainConfig
+
+#: control steps of noise drawn per run at a time (the draws are the same whatever the block:
+#: one run's stream fills its (steps, agents) block in order)
+NOISE_BLOCK = 512
+
+
+class FlatCore(Protocol):
+    """What the trainer reads of a game's batched core (a part of
+    :class:`altruism_mj.contract.BatchedGame`)."""
+
+    w: np.ndarray  # (n_envs,) self-interest weight, set per run from the ``w`` gene
+    steps: np.ndarray  # (n_envs,) control steps since each environment's reset
+
+    @property
+    def sim(self) -> BatchedSim: ...
+
+    def reset(self, ids: np.ndarray, starts: np.ndarray, /) -> None: ...
+
+    def sample_starts(self, rng: np.random.Generator, n: int, /) -> np.ndarray: ...
+
+    def observations(self) -> np.ndarray: ...
+
+    def step(self, action: Any, ids: np.ndarray | None = None, /) -> GameStep: ...
+
+
+class FlatExperiment(Protocol):
+    """What the trainer reads of an experiment: the game config, the learner, the training."""
+
+    @property
+    def game(self) -> Any: ...
+
+    @property
+    def learner(self) -> FACLSettings: ...
+
+    @property
+    def train(self) -> TrainConfig: ...
+
+
+Core = TypeVar("Core", bound=FlatCore)
+
+
+@dataclass(frozen=True)
+class FlatTask(Generic[Core]):
+    """What one flat game says about its training; the loop is shared.
+
+    ``env`` below is an instance of ``core``. The agents are those of ``gamma_genes`` (one gene
+    per agent, in the core's agent order); the learning rates, ``gamma_step`` and
+    ``clip_exploration`` come from ``exp.learner``.
+    """
+
+    exp: FlatExperiment
+    core: Callable[..., Core]  # core(n_envs, exp.game, nthread=...) -> env
+    grid: FuzzyGrid  # every agent's inputs
+    gamma_genes: tuple[str, ...]  # each agent's discount gene, in agent order
+    output_limits: tuple[float, float]  # what the actor's output (and the actuator) accepts
+    learning_step: float  # seconds between two learning steps (the control period)
+    #: env -> (n_envs * agents, n_inputs) the grid's inputs, one row per learner; None: the
+    #: core's ``observations()`` (n_envs, agents, n_inputs) as they are
+    observe: Callable[[Core], np.ndarray] | None = None
+    #: actions (n_envs, agents) -> what ``env.step`` takes; None: the array itself
+    action: Callable[[np.ndarray], Any] | None = None
+    #: env -> (n_envs, agents) the agents that have finished their part of the game. With it,
+    #: the step in which an agent finishes is a terminal transition for its learner (V(s') = 0),
+    #: which learns nothing more until its game restarts; None: only the game's end is terminal
+    finished: Callable[[Core], np.ndarray] | None = None
+
+    @property
+    def agents(self) -> int:
+        return len(self.gamma_genes)
+
+
+def train_flat(
+    task: FlatTask[Any],
+    genes: Sequence[dict[str, float]],
+    seeds: Sequence[np.random.SeedSequence],
+    progress: Callable[[int], None] | None = None,
+) -> TrainedBatch:
+    """Train ``len(genes)`` runs in one batch, each for ``exp.train.episodes`` episodes.
+
+    ``progress`` is called with the number of episodes finished since its last call. The
+    weights come back as (runs, agents, n_rules).
+    """
+    start_time = time.perf_counter()
+    exp, grid, agents = task.exp, task.grid, task.agents
+    runs, episodes = len(genes), exp.train.episodes
+    g = genes_arrays(genes, (*task.gamma_genes, "w", "sigma"))
+    env = task.core(runs, exp.game, nthread=exp.train.threads)
+    env.w = g["w"].copy()
+    learner = exp.learner
+    facl = FACL(
+        grid,
+        agents * runs,
+        gamma=per_learning_step(
+            np.stack([g[name] for name in task.gamma_genes], axis=1).ravel(),
+            learner.gamma_step,
+            task.learning_step,
+        ),
+        sigma=np.repeat(g["sigma"], agents),
+        alpha=learner.alpha,
+        beta=learner.beta,
+        output_limits=task.output_limits,
+        clip_exploration=learner.clip_exploration,
+    )
+    n_inputs = grid.n_inputs
+    observe = task.observe or (lambda env: env.observations().reshape(-1, n_inputs))
+    shape_action, finished = task.action, task.finished
+    streams = [np.random.default_rng(s) for s in seeds]
+    # (runs, episodes, *start_shape)
+    starts = np.stack([env.sample_starts(rng, episodes) for rng in streams])
+    noise = np.empty((NOISE_BLOCK, runs * agents))  # step-major: one step's noise is one row
+    noise_pos = NOISE_BLOCK
+
+    episode = np.zeros(runs, dtype=np.int64)
+    success = np.zeros((runs, episodes), dtype=bool)
+    episode_steps = np.zeros((runs, episodes), dtype=np.int64)
+    active = np.ones(runs, dtype=bool)
+    n_active = runs
+    all_runs = np.arange(runs)
+    substeps = env.sim.substeps
+    env.reset(all_runs, starts[:, 0])
+    # the corner offsets of the fire already point into the FACL's flat tables, so firing and
+    # indexing are one call (FuzzyGrid.fire)
+    offsets = grid.corner_offsets(facl.flat_index(np.zeros((agents * runs, 1), dtype=np.int64)))
+    flat, strength = grid.fire(observe(env), offsets)
+    env_steps = 0
+    control_step = 0
+
+    def describe(learners: np.ndarray) -> str:
+        runs_hit = sorted({int(i) // agents for i in learners})
+        return "; ".join(
+            f"run {r} (genes {dict(genes[r])}, episode {episode[r]})" for r in runs_hit
+        )
+
+    # The hot loop: one control step of every active run per pass, a few dozen numpy calls on
+    # (runs, agents) arrays. While every run is active (all but the last episodes), the masks
+    # are skipped (None): they would select everything. A game with ``finished`` masks its
+    # finished agents every step instead.
+    ids: np.ndarray | None = None
+    learning: np.ndarray | None = None
+    while n_active:
+        if noise_pos == NOISE_BLOCK:
+            for r, rng in enumerate(streams):  # once per NOISE_BLOCK steps, not per step
+                noise[:, agents * r : agents * (r + 1)] = rng.standard_normal((NOISE_BLOCK, agents))
+            noise_pos = 0
+        if finished is not None:  # learns from this step: its run trains, it has not finished
+            learning = (~finished(env) & active[:, None]).reshape(-1)
+        u, value, weights = facl.act(flat, strength)
+        drawn = noise[noise_pos]
+        noise_pos += 1
+        u_taken = facl.explore(u, drawn)
+        check_finite(u_taken, control_step, describe, "action")  # before MuJoCo sees it
+        action = u_taken.reshape(runs, agents)
+        step = env.step(action if shape_action is None else shape_action(action), ids)
+        env_steps += n_active * substeps
+        flat_next, strength_next = grid.fire(observe(env), offsets)
+        value_next = facl.value(flat_next, strength_next)
+        done = step.terminated | step.truncated
+        any_done = np.count_nonzero(done) > 0
+        if finished is not None:  # V(s') = 0 for terminal transitions, the own finish included
+            terminal = finished(env) | step.terminated[:, None]
+            value_next = np.where(terminal.reshape(-1), 0.0, value_next)
+        elif any_done:
+            value_next = np.where(np.repeat(step.terminated, agents), 0.0, value_next)
+        delta = facl.learn(
+            flat,
+            strength,
+            value,
+            weights,
+            step.reward.reshape(-1),
+            value_next,
+            facl.exploration(u, u_taken, drawn),
+            learning,
+        )
+        check_finite(delta, control_step, describe, "TD error")
+        control_step += 1
+
+        if any_done:
+            ended = np.flatnonzero(done)
+            success[ended, episode[ended]] = step.success[ended]
+            episode_steps[ended, episode[ended]] = env.steps[ended]
+            episode[ended] += 1
+            if progress is not None:
+                progress(len(ended))
+            active &= episode < episodes
+            restart = ended[episode[ended] < episodes]
+            if len(restart) < len(ended):  # some runs are done: mask them from now on
+                n_active = int(active.sum())
+                ids = all_runs[active]
+                if finished is None:
+                    learning = np.repeat(active, agents)
+            if len(restart):
+                env.reset(restart, starts[restart, episode[restart]])
+                rows = (agents * restart[:, None] + np.arange(agents)).reshape(-1)
+                index, strength_rows = grid.fire(observe(env)[rows])
+                flat_next[rows] = index + rows[:, None] * grid.n_rules  # only they moved
+                strength_next[rows] = strength_rows
+        flat, strength = flat_next, strength_next
+
+    return TrainedBatch(
+        actor=facl.actor.reshape(runs, agents, -1).copy(),
+        critic=facl.critic.reshape(runs, agents, -1).copy(),
+        genes=[dict(m) for m in genes],
+        success=success,
+        episode_steps=episode_steps,
+        env_steps=env_steps,
+        wall_seconds=time.perf_counter() - start_time,
+        substeps=substeps,
+    )
