@@ -40,11 +40,13 @@ def test_example_game_keeps_the_altruism_tests_meaningful(heavy):
 
 
 def test_example_game_trains_through_the_registry(heavy):
+    from training.config import load_game_experiment
     from training.games import get_game, train_and_test
 
     game = get_game("heavy_hallway")
-    exp = game.experiment()
-    assert exp.game.robot == heavy.ROBOT
+    # through the config loader, as the CLI reads it (it resolves the experiment's annotations)
+    exp = load_game_experiment(game, None, ["train.episodes=300"])
+    assert exp.game.robot == heavy.ROBOT and exp.train.episodes == 300
     genes = {"gamma_sharon": 0.995, "gamma_diana": 0.995, "w": 0.5, "sigma": 0.5}
     results = train_and_test("heavy_hallway", exp, [genes], np.random.SeedSequence(1).spawn(1))
     assert 0.0 <= results[0].fitness <= 1.0 and results[0].env_steps > 0

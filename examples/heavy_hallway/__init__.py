@@ -18,6 +18,8 @@ from pathlib import Path
 from altruism_mj import envs
 from altruism_mj.games.hallway import HallwayConfig, build_model
 from altruism_mj.games.hallway.env import HallwayEnv
+from training.config import TrainConfig
+from training.games.hallway.learning import HallwayExperiment
 
 ROBOT = str(Path(__file__).resolve().parent / "heavy_slider.xml")
 NAME = "heavy_hallway"
@@ -34,20 +36,20 @@ def make_env(**kwargs) -> HallwayEnv:
     return HallwayEnv(**{**defaults, **kwargs})
 
 
+@dataclass(frozen=True)
+class HeavyHallwayExperiment(HallwayExperiment):
+    """The hallway experiment with the heavy robot and quick-scale training by default
+    (module level, so that a TOML config or ``--set`` can resolve its annotations)."""
+
+    game: HallwayConfig = field(default_factory=heavy_config)
+    train: TrainConfig = field(default_factory=lambda: TrainConfig(episodes=3000))
+
+
 def register() -> None:
     envs.register(NAME, make_env, version=0, description="hallway with a 2 kg robot")
 
-    from training.config import TrainConfig
     from training.games import get_game
     from training.games import register as register_learning
-    from training.games.hallway.learning import HallwayExperiment
-
-    @dataclass(frozen=True)
-    class HeavyHallwayExperiment(HallwayExperiment):
-        """The hallway experiment with the heavy robot and quick-scale training by default."""
-
-        game: HallwayConfig = field(default_factory=heavy_config)
-        train: TrainConfig = field(default_factory=lambda: TrainConfig(episodes=3000))
 
     # the hallway's learning side (trainer, evaluator, report, replay) with this game's
     # name, experiment defaults and scene
