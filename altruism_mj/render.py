@@ -1,11 +1,14 @@
-"""Offscreen rendering of recorded states to MP4.
+"""Offscreen rendering of recorded states: plain frames, and MP4 in H.264 / yuv420p.
 
 Rendering happens after a rollout, from recorded qpos, never inside training. The renderer is
-always closed (context manager), which OSMesa needs to exit cleanly.
+always closed (context manager), which OSMesa needs to exit cleanly. Labelled videos (the HUD,
+panels side by side, GIFs and key frames) are :mod:`altruism_mj.video`; this module keeps the
+plain building blocks that figures and scripts use.
 """
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from pathlib import Path
 
 import mujoco
@@ -13,6 +16,10 @@ import numpy as np
 
 from altruism_mj.errors import AltruismError
 from altruism_mj.gl import offscreen_renderer
+from altruism_mj.video import _tmp, cameras, check_size, mp4_writer
+from altruism_mj.video import resample as resample
+
+__all__ = ["render_frames", "resample", "write_mp4"]
 
 
 def render_frames(
@@ -22,14 +29,16 @@ def render_frames(
     width: int = 640,
     height: int = 480,
 ) -> np.ndarray:
-    """RGB frames (T, H, W, 3) uint8, one per row of ``qpos`` (T, nq)."""
-    if mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, camera) < 0:
-        cameras = [
-            mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_CAMERA, i) for i in range(model.ncam)
-        ]
-        raise AltruismError(f"unknown camera '{camera}' (available: {', '.join(cameras)})")
-    width = min(width, model.vis.global_.offwidth)
-    height = min(height, model.vis.global_.offheight)
+    """RGB frames (T, H, W, 3) uint8, one per row of ``qpos`` (T, nq), from a scene camera.
+
+    The offscreen buffer is enlarged to the frame when the scene's is smaller (a render-only
+    setting of the model, never its physics).
+    """
+    names = cameras(model)[:-1]  # the scene's own (a following camera needs a whole video)
+    if camera not in names:
+        raise AltruismError(f"unknown camera '{camera}' (available: {', '.join(names)})")
+    model.vis.global_.offwidth = max(model.vis.global_.offwidth, width)
+    model.vis.global_.offheight = max(model.vis.global_.offheight, height)
     data = mujoco.MjData(model)
     frames = np.empty((len(qpos), height, width, 3), dtype=np.uint8)
     with offscreen_renderer(model, height, width) as renderer:
@@ -41,22 +50,15 @@ def render_frames(
     return frames
 
 
-def resample(times: np.ndarray, values: np.ndarray, fps: float) -> np.ndarray:
-    """Linear interpolation of per-step values (T, ...) onto a video clock at ``fps``."""
-    clock = np.arange(0.0, times[-1] + 1e-9, 1.0 / fps)
-    flat = values.reshape(len(times), -1)
-    out = np.stack([np.interp(clock, times, flat[:, j]) for j in range(flat.shape[1])], axis=1)
-    return out.reshape(len(clock), *values.shape[1:])
-
-
-def write_mp4(frames: np.ndarray, path: str | Path, fps: int = 30) -> Path:
-    import imageio.v2 as imageio
-
+def write_mp4(frames: Iterable[np.ndarray], path: str | Path, fps: int = 30) -> Path:
+    """Write frames (H, W, 3) uint8 as H.264 in yuv420p (browsers and slide software play it);
+    the file appears only when complete. Sides must be even."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.stem}.tmp.mp4")
-    with imageio.get_writer(tmp, fps=fps, codec="libx264", quality=7, macro_block_size=8) as writer:
+    tmp = _tmp(path)
+    with mp4_writer(tmp, fps) as writer:
         for frame in frames:
-            writer.append_data(frame)  # type: ignore[attr-defined]  # imageio's v2 writer
+            check_size(frame.shape[1], frame.shape[0])
+            writer.append_data(frame)
     tmp.replace(path)
     return path

@@ -43,13 +43,18 @@ def _executor_args(parser: argparse.ArgumentParser) -> None:
         "--executor",
         choices=("serial", "process", "ray"),
         default="process",
-        help="where batches run (default: process, on all local cores)",
+        help="where batches run (default: process, on all local cores; ray: a local Ray "
+        "instance, or a cluster with --address)",
     )
     parser.add_argument(
         "--workers", type=int, default=None, help="parallel workers (default: all cores)"
     )
     parser.add_argument(
-        "--address", default=None, help="Ray cluster address to join (with --executor ray)"
+        "--address",
+        default=None,
+        metavar="HOST:PORT",
+        help="with --executor ray: the cluster to join, the address `ray start --head` prints "
+        "(default: $RAY_ADDRESS, else a private local instance); see docs/cluster.md",
     )
 
 
@@ -65,17 +70,86 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("evaluate", help="recompute a run folder's fitness from its saved weights")
     p.add_argument("run_dir")
 
-    p = sub.add_parser("render", help="render a test game of a run to MP4 (offscreen)")
+    p = sub.add_parser(
+        "render",
+        help="render a test game of a run: labelled MP4 (H.264), optional GIF and key frames",
+    )
     p.add_argument("run_dir")
-    p.add_argument("--test", type=int, default=0, help="test game index (default 0)")
+    p.add_argument(
+        "--test",
+        type=int,
+        default=None,
+        help="test game index (default: the first passed game with an altruist, else the first "
+        "passed, else 0)",
+    )
     p.add_argument(
         "--run", type=int, default=None, help="which run of the batch (default: the best)"
     )
-    p.add_argument("--out", help="output .mp4 (default: RUN_DIR/test_<K>.mp4)")
-    p.add_argument("--camera", default="angled", help="camera name (default: angled)")
-    p.add_argument("--fps", type=int, default=30)
-    p.add_argument("--width", type=int, default=640)
-    p.add_argument("--height", type=int, default=480)
+    p.add_argument(
+        "--out",
+        help="output .mp4 (default: RUN_DIR/test_<K>.mp4, RUN_DIR/test_<K>_selfish.mp4 with "
+        "--compare)",
+    )
+    p.add_argument(
+        "--size", default="1280x720", help="frame size WIDTHxHEIGHT of one panel (default 1280x720)"
+    )
+    p.add_argument("--width", type=int, default=None, help=argparse.SUPPRESS)  # the old --size
+    p.add_argument("--height", type=int, default=None, help=argparse.SUPPRESS)
+    p.add_argument("--fps", type=int, default=30, help="frames per second (default 30)")
+    p.add_argument(
+        "--camera",
+        default=None,
+        help="a scene camera (top, angled), follow (tracks the agents) or frame (one fixed "
+        "framing of the whole game); default: follow for the hallway and the stag hunt, "
+        "angled for the room",
+    )
+    p.add_argument(
+        "--hud",
+        action=argparse.BooleanOptionalAction,
+        default=True,
+        help="names, states, clock and verdict on every frame (default: on)",
+    )
+    p.add_argument("--trails", action="store_true", help="draw each agent's path behind it")
+    p.add_argument(
+        "--speed",
+        type=float,
+        default=1.0,
+        help="game seconds per video second (default 1; 2 plays a long game in half the time)",
+    )
+    p.add_argument(
+        "--compare",
+        choices=("selfish",),
+        default=None,
+        help="a second panel: the same game with the selfish counterfactual of the altruism "
+        "measures (all agents, or --agent NAME)",
+    )
+    p.add_argument("--agent", default=None, help="with --compare: make only this agent selfish")
+    p.add_argument(
+        "--also-learned",
+        nargs="?",
+        const="",
+        default=None,
+        metavar="PATH",
+        help="with --compare: also write the learned panel alone, from the same pass "
+        "(default path: RUN_DIR/test_<K>.mp4)",
+    )
+    p.add_argument(
+        "--gif",
+        nargs="?",
+        const="",
+        default=None,
+        metavar="PATH",
+        help="also write a small GIF (default path: the MP4's, .gif)",
+    )
+    p.add_argument("--gif-width", type=int, default=480, help="GIF width in pixels (default 480)")
+    p.add_argument(
+        "--strip",
+        nargs="?",
+        const="",
+        default=None,
+        metavar="PATH",
+        help="also write a PNG of four key frames (default path: the MP4's, _frames.png)",
+    )
 
     p = sub.add_parser(
         "report", help="write report.md and figures of a train, tune or repeat folder"
@@ -101,6 +175,19 @@ def build_parser() -> argparse.ArgumentParser:
         help="runs at the contrast w (default: the folder's runs; 4 for a repeat study)",
     )
     p.add_argument("--no-contrast", action="store_true", help="skip the contrast training")
+    p.add_argument(
+        "--format",
+        choices=("png", "pdf", "svg"),
+        default="png",
+        help="figure format: pdf or svg also writes every figure as vector graphics beside its "
+        "PNG (the report embeds the PNGs and links the vector files)",
+    )
+    p.add_argument(
+        "--latex",
+        action="store_true",
+        help="also write the GA's and the repeat study's tables as booktabs .tex files that "
+        "compile on their own",
+    )
 
     p = sub.add_parser("compare", help="compare two repeat studies: statistics, P(A > B), CIs")
     p.add_argument("dir_a")

@@ -23,6 +23,8 @@
     <geom name="finish_line" type="box" pos="15 0 0.006" size="0.06 1.45 0.006" material="finish_material" contype="0" conaffinity="0"/>
     <geom name="finish_post_left" type="cylinder" pos="15 1.4 0.6" size="0.05 0.6" material="finish_material" contype="0" conaffinity="0"/>
     <geom name="finish_post_right" type="cylinder" pos="15 -1.4 0.6" size="0.05 0.6" material="finish_material" contype="0" conaffinity="0"/>
+    <!-- a banner across the posts, so that the finish line reads from a low camera too -->
+    <geom name="finish_banner" type="box" pos="15 0 1.15" size="0.04 1.45 0.09" material="finish_material" contype="0" conaffinity="0"/>
     <site name="spawn_sharon" pos="0 0.5 0" size="0.05"/>
     <site name="spawn_diana" pos="0 -0.5 0" size="0.05"/>
     <camera name="top" pos="7.5 0 14" xyaxes="1 0 0 0 1 0" fovy="60"/>

@@ -31,7 +31,7 @@
     <material name="floor_material" texture="floor_texture" texrepeat="8 8" reflectance="0"/>
     <material name="wall_material" rgba="0.45 0.47 0.52 1"/>
     <material name="exit_material" rgba="0.2 0.7 0.3 0.45"/>
-    <material name="door_material" rgba="0.2 0.7 0.3 1"/>
+    <material name="door_material" rgba="0.2 0.75 0.3 1" emission="0.5"/>
   </asset>
   <worldbody>
     <light name="sun" pos="5 5 20" dir="0.2 0.3 -1" directional="true" diffuse="0.8 0.8 0.8"/>

@@ -22,7 +22,7 @@ from training.config import load_game_experiment
 from training.games import GameLearning, get_game, summary_measures
 from training.learners.trained import fitness
 from training.run.folder import RunFolder
-from training.run.report import check_test, write_report
+from training.run.report import write_report
 
 
 def _progress_bar(total: int, desc: str):
@@ -193,47 +193,117 @@ def render_test(
     actor: np.ndarray,
     test: int,
     out: Path,
-    camera: str,
-    fps: int,
-    size: tuple[int, int],
+    camera: str | None = None,
+    fps: int = 30,
+    size: tuple[int, int] = (1280, 720),
+    compare: str | None = None,
+    **options: Any,
 ) -> Path:
-    """Replay test game ``test`` with ``actor`` (2, n_rules) and write it as MP4."""
-    from altruism_mj.render import render_frames, resample, write_mp4
+    """Replay test game ``test`` with ``actor`` (one run's weights) and write it as a labelled
+    MP4 (:mod:`training.run.video`); ``compare="selfish"`` puts the selfish counterfactual
+    beside it. ``camera`` None: the game's default. Further ``options`` are
+    :class:`training.run.video.Options` fields (hud, trails, agent, gif, strip, ...)."""
+    from training.run.video import Options
+    from training.run.video import render_test as render
 
-    if game.replay is None:
-        raise RunFolderError(f"game '{game.name}' cannot be rendered (it has no replay)")
-    rollout = game.evaluate(exp, actor[None], record=True)
-    check_test(test, rollout.passed.shape[1])
-    model, times, qpos = game.replay(exp, rollout, test)
-    frames_q = resample(times, qpos, fps) if len(times) > 1 else qpos
-    hold = np.tile(frames_q[-1:], (max(1, fps // 2), 1))  # half a second on the last frame
-    frames_q = np.concatenate([frames_q, hold])
-    frames = render_frames(model, frames_q, camera=camera, width=size[0], height=size[1])
-    return write_mp4(frames, out, fps=fps)
+    settings = Options(size=size, fps=fps, camera=camera, compare=compare, **options)
+    written = render(game, exp, actor, test, Path(out), settings)
+    assert written.mp4 is not None
+    return written.mp4
+
+
+def shown_by_default(summary: dict[str, Any] | None, run: int) -> int:
+    """The test game ``render`` shows without ``--test``: the first passed game with an
+    altruist (the summary's altruism block, when it is this run's), else the first passed,
+    else 0."""
+    if not summary:
+        return 0
+    passed = summary.get("passed", [[]])
+    passed = passed[run] if run < len(passed) else []
+    block = summary.get("altruism") or {}
+    if block.get("run") == run:
+        for record in block.get("games", []):
+            if record.get("passed") and record.get("altruists"):
+                return int(record["test"])
+    return next((t for t, ok in enumerate(passed) if ok), 0)
 
 
 def render_command(args: argparse.Namespace) -> int:
+    from altruism_mj.video import check_size, parse_size
+    from training.run.video import Options
+    from training.run.video import render_test as render
+
     folder = RunFolder.open(args.run_dir, kind="train")
+    width, height = parse_size(args.size)
+    width, height = args.width or width, args.height or height  # the old --width / --height
+    check_size(width, height)
+    if args.agent is not None and args.compare is None:
+        raise RunFolderError("--agent needs --compare selfish (it names the selfish agent)")
+    if args.also_learned is not None and args.compare is None:
+        raise RunFolderError("--also-learned needs --compare selfish")
+    if args.fps < 1 or args.fps > 240:
+        raise RunFolderError(f"--fps {args.fps} is out of range (1..240)")
     actor = folder.weights()["actor"]
     run = folder.best_run(args.run, actor.shape[0])
-    out = Path(args.out) if args.out else folder.path / f"test_{args.test}.mp4"
-    size = (args.width, args.height)
-    written = render_test(
-        folder.game, folder.experiment, actor[run], args.test, out, args.camera, args.fps, size
+    test = args.test
+    if test is None:
+        test = shown_by_default(folder.summary() if folder.finished else None, run)
+    name = f"test_{test}"
+    if args.compare:
+        name += f"_{args.compare}" + (f"_{args.agent}" if args.agent else "")
+    out = Path(args.out) if args.out else folder.path / f"{name}.mp4"
+    if out.suffix.lower() != ".mp4":
+        raise RunFolderError(f"--out {out} must end in .mp4 (--gif and --strip add the others)")
+    gif = None if args.gif is None else Path(args.gif) if args.gif else out.with_suffix(".gif")
+    learned = None
+    if args.also_learned is not None:
+        alone = out.with_name(f"test_{test}.mp4")
+        learned = Path(args.also_learned) if args.also_learned else alone
+    strip = None
+    if args.strip is not None:
+        strip = Path(args.strip) if args.strip else out.with_name(f"{out.stem}_frames.png")
+    options = Options(
+        size=(width, height),
+        fps=args.fps,
+        camera=args.camera,
+        hud=args.hud,
+        trails=args.trails,
+        speed=args.speed,
+        compare=args.compare,
+        agent=args.agent,
+        gif=gif,
+        gif_width=args.gif_width,
+        strip=strip,
+        learned=learned,
     )
-    print(f"wrote {written}")
+    written = render(folder.game, folder.experiment, actor[run], test, out, options, run)
+    panels = 2 if args.compare else 1
+    print(
+        f"test game {test} of run {run}: {written.frames} frames at {args.fps} fps, "
+        f"{panels * width}x{height}"
+    )
+    for path in (learned, written.mp4, written.gif, written.strip):
+        if path is not None:
+            print(f"wrote {path} ({path.stat().st_size / 1e6:.2f} MB)")
     return 0
 
 
 def report_command(args: argparse.Namespace) -> int:
     """Write report.md; the selfish contrast (the same genes at w = 1) is trained unless
-    ``--no-contrast`` (``--contrast-runs``: default the folder's runs, 4 for a repeat study)."""
+    ``--no-contrast`` (``--contrast-runs``: default the folder's runs, 4 for a repeat study).
+    ``--format pdf|svg`` adds vector copies of the figures, ``--latex`` the tables as .tex."""
     report = write_report(
         args.run_dir,
         test=args.test,
         contrast_w=args.contrast_w,
         contrast_runs=args.contrast_runs,
         contrast=not args.no_contrast,
+        figure_format=getattr(args, "format", "png"),
     )
     print(f"wrote {report}")
+    if getattr(args, "latex", False):
+        from training.run.latex import write_latex
+
+        for table in write_latex(args.run_dir):
+            print(f"wrote {table}")
     return 0

@@ -8,12 +8,17 @@ written atomically, so a kill never leaves half a PNG beside a finished run.
 
 from __future__ import annotations
 
+import contextlib
+import contextvars
 import io
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from pathlib import Path
 from typing import Any
 
+import matplotlib
+import matplotlib.style
 import numpy as np
+from cycler import cycler
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.ticker import MaxNLocator
@@ -23,6 +28,63 @@ from training.run.folder import atomic_write_bytes
 
 SIZE = (6.4, 4.0)  # inches; with DPI the 768 x 480 of every generic figure
 DPI = 120
+#: vector formats a figure is also written in (``report --format``); PNG is always written
+VECTOR_FORMATS = ("pdf", "svg")
+#: lines that are not agents (means, runs, references) are drawn in neutral tones, so that a
+#: colour always means an agent (``AGENT_COLORS``, the robots' colours in the videos)
+NEUTRAL = ("#222222", "#7a7a7a", "#b0b0b0", "#4d4d4d", "#999999")
+
+#: the one style of every figure. Figures are built on their own ``Figure`` objects, which read
+#: rcParams as their artists are made, so the style is set once, here, for every producer.
+STYLE: dict[str, Any] = {
+    "font.family": "DejaVu Sans",
+    "font.size": 9.0,
+    "axes.titlesize": 9.5,
+    "axes.labelsize": 9.0,
+    "legend.fontsize": 8.0,
+    "xtick.labelsize": 8.0,
+    "ytick.labelsize": 8.0,
+    "axes.spines.top": False,
+    "axes.spines.right": False,
+    "axes.grid": False,
+    "grid.alpha": 0.3,
+    "lines.linewidth": 1.8,
+    "legend.frameon": False,
+    "axes.prop_cycle": cycler(color=list(NEUTRAL)),
+    "savefig.dpi": DPI,
+    "pdf.fonttype": 42,  # TrueType in PDFs: the text stays text (journals ask for it)
+    "svg.fonttype": "path",  # the same glyphs in every viewer
+}
+matplotlib.style.use(STYLE)
+
+_FORMAT: contextvars.ContextVar[str] = contextvars.ContextVar("figure_format", default="png")
+
+
+def agent_colour(index: int) -> tuple[float, float, float]:
+    """Agent ``index``'s colour, the same in every figure and video."""
+    r, g, b, _ = AGENT_COLORS[index % len(AGENT_COLORS)]
+    return (r, g, b)
+
+
+@contextlib.contextmanager
+def figure_format(name: str) -> Iterator[None]:
+    """Within the block, :func:`save_figure` also writes each figure as ``name`` (pdf, svg)."""
+    if name not in ("png", *VECTOR_FORMATS):
+        raise ValueError(f"unknown figure format '{name}' (png, pdf or svg)")
+    token = _FORMAT.set(name)
+    try:
+        yield
+    finally:
+        _FORMAT.reset(token)
+
+
+def vector_of(path: str | Path) -> Path | None:
+    """The vector copy of a figure written in the current format, if it exists."""
+    name = _FORMAT.get()
+    if name == "png":
+        return None
+    vector = Path(path).with_suffix(f".{name}")
+    return vector if vector.is_file() else None
 
 
 def new_figure(size: tuple[float, float] = SIZE) -> Figure:
@@ -34,10 +96,19 @@ def new_figure(size: tuple[float, float] = SIZE) -> Figure:
 
 
 def save_figure(fig: Figure, path: Path) -> str:
-    """Write ``fig`` as a PNG atomically (a kill never leaves half a figure); returns the path."""
+    """Write ``fig`` as a PNG atomically (a kill never leaves half a figure), and as PDF or SVG
+    too inside :func:`figure_format`; returns the PNG's path. The vector files carry no date,
+    so the same figure writes the same bytes."""
+    path = Path(path)
     buffer = io.BytesIO()
     fig.savefig(buffer, format="png", dpi=DPI)
-    atomic_write_bytes(Path(path), buffer.getvalue())
+    atomic_write_bytes(path, buffer.getvalue())
+    name = _FORMAT.get()
+    if name in VECTOR_FORMATS:
+        vector = io.BytesIO()
+        metadata = {"CreationDate": None} if name == "pdf" else {"Date": None}
+        fig.savefig(vector, format=name, metadata=metadata)
+        atomic_write_bytes(path.with_suffix(f".{name}"), vector.getvalue())
     return str(path)
 
 
@@ -70,9 +141,10 @@ def plot_ga_fitness(records: Sequence[dict[str, Any]], path: Path) -> str:
     iterations = [r["iteration"] for r in records]
     fig = new_figure()
     ax = fig.add_subplot()
-    ax.plot(iterations, [r["mean_fitness"] for r in records], "o-", label="mean")
-    ax.plot(iterations, [r["max_fitness"] for r in records], "s-", label="max")
-    ax.plot(iterations, [r["best"]["fitness"] for r in records], "k--", lw=1, label="best so far")
+    ax.plot(iterations, [r["mean_fitness"] for r in records], "o-", color=NEUTRAL[1], label="mean")
+    ax.plot(iterations, [r["max_fitness"] for r in records], "s-", color=NEUTRAL[0], label="max")
+    best = [r["best"]["fitness"] for r in records]
+    ax.plot(iterations, best, "--", color=NEUTRAL[0], lw=1, label="best so far")
     ax.set_xlabel("GA iteration")
     ax.set_ylabel("fitness (fraction of tests passed)")
     ax.set_ylim(-0.02, 1.02)
@@ -88,7 +160,7 @@ def plot_histogram(scores: Sequence[float], n_tests: int, path: Path, game: str)
     grid = np.arange(n_tests + 1) / n_tests
     fig = new_figure()
     ax = fig.add_subplot()
-    ax.bar(grid, counts, width=0.9 / n_tests, color="#1f77b4", edgecolor="black", linewidth=0.3)
+    ax.bar(grid, counts, width=0.9 / n_tests, color=NEUTRAL[1], edgecolor="black", linewidth=0.3)
     ax.set_xlabel(f"fitness (fraction of {n_tests} test games passed)")
     ax.set_ylabel("runs")
     ax.set_xlim(-0.5 / n_tests, 1 + 0.5 / n_tests)
@@ -107,10 +179,12 @@ def plot_training_curve(success: np.ndarray, path: Path, outcome: str, window: i
     ax = fig.add_subplot()
     window = max(1, min(window, success.shape[1]))
     kernel = np.ones(window) / window
+    shades = matplotlib.colormaps["Greys"](np.linspace(0.9, 0.45, max(success.shape[0], 1)))
     for r, row in enumerate(success.astype(float)):
         smooth = np.convolve(row, kernel, mode="valid")
         label = f"run {r}" if r < 8 else None
-        ax.plot(np.arange(window, len(row) + 1), smooth, linewidth=1, label=label)
+        x = np.arange(window, len(row) + 1)
+        ax.plot(x, smooth, linewidth=1, color=shades[r], label=label)
     ax.set_xlabel("training episode")
     ax.set_ylabel(f"{outcome} (moving mean over {window})")
     ax.set_ylim(-0.02, 1.02)
@@ -146,7 +220,7 @@ def plot_altruism(block: dict[str, Any], path: Path, title: str = "") -> str:
     ax.text(0.98, 0.98, "altruism: cost > 0, benefit > 0", transform=ax.transAxes, ha="right",
             va="top", fontsize=8, color="0.3")  # fmt: skip
     for a, agent in enumerate(agents):
-        colour = AGENT_COLORS[a % len(AGENT_COLORS)][:3]
+        colour = agent_colour(a)
         for mask, marker, size in ((~altruist[:, a], "o", 36), (altruist[:, a], "*", 140)):
             for ok, face in ((passed, colour), (~passed, "none")):
                 pick = mask & ok

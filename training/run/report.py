@@ -23,7 +23,14 @@ from altruism_mj.errors import RunFolderError
 from training.games import GameLearning, measure_altruism, summary_measures
 from training.learners.trained import fitness
 from training.run.folder import RunFolder, atomic_write_text, read_json
-from training.run.plots import plot_altruism, plot_histogram, plot_training_curve
+from training.run.plots import figure_format as formatting
+from training.run.plots import (
+    plot_altruism,
+    plot_ga_fitness,
+    plot_histogram,
+    plot_training_curve,
+    vector_of,
+)
 
 
 def check_test(test: int, n_tests: int) -> None:
@@ -31,6 +38,17 @@ def check_test(test: int, n_tests: int) -> None:
         raise RunFolderError(
             f"--test {test} is out of range: there are {n_tests} test games (0..{n_tests - 1})"
         )
+
+
+def image(alt: str, rel: Path, figure: str | Path) -> list[str]:
+    """The markdown of one figure: the PNG inline and, with ``report --format pdf|svg``, a link
+    to its vector copy beside it."""
+    name = Path(figure).name
+    lines = [f"![{alt}]({(rel / name).as_posix()})", ""]
+    vector = vector_of(figure)
+    if vector is not None:
+        lines += [f"Vector: [{vector.name}]({(rel / vector.name).as_posix()})", ""]
+    return lines
 
 
 def train_figures(folder: RunFolder, test: int, run: int) -> list[str]:
@@ -200,8 +218,7 @@ def _altruism_section(folder: RunFolder, rel: Path, block: dict, computed: bool)
     lines += [
         f"Run {block['run']} (the best run) against every agent's selfish counterfactual.",
         "",
-        f"![altruism: cost against benefit]({(rel / Path(figure).name).as_posix()})",
-        "",
+        *image("altruism: cost against benefit", rel, figure),
         *altruism_tables(block),
         "",
     ]
@@ -337,10 +354,13 @@ def _train_section(
         "",
     ]
     for figure in figures:
-        name = Path(figure).name
-        lines += [f"![{name}]({(rel / name).as_posix()})", ""]
+        lines += image(Path(figure).name, rel, figure)
     for video in sorted(folder.path.glob("*.mp4")):
-        lines += [f"Video of a test game: [{video.name}]({(rel / video.name).as_posix()})", ""]
+        link = f"[{video.name}]({(rel / video.name).as_posix()})"
+        if "_selfish" in video.stem:
+            lines += [f"Video of the learned policy beside its selfish counterfactual: {link}", ""]
+        else:
+            lines += [f"Video of a test game: {link}", ""]
     lines += _altruism_section(folder, rel, block, computed)
     if "w" in summary["genes"]:
         aggregates = None
@@ -365,6 +385,9 @@ def _tune_section(
 ) -> list[str]:
     summary = folder.summary()
     records = folder.records()
+    fitness_png = folder.path / "fitness.png"
+    if records:  # drawn by the GA; again here, in the report's style and format
+        plot_ga_fitness(records, fitness_png)
     lines = [
         f"## GA on `{summary['game']}`",
         "",
@@ -373,8 +396,7 @@ def _tune_section(
         f"Best fitness {summary['best_fitness']:.4f} "
         f"(mean of {summary['best_evals']} training(s)).",
         "",
-        "![GA fitness per iteration](fitness.png)",
-        "",
+        *image("GA fitness per iteration", Path("."), fitness_png),
         "| iteration | mean fitness | max fitness | best so far |",
         "|---|---|---|---|",
         *(
@@ -448,9 +470,10 @@ def _repeat_section(
 ) -> list[str]:
     summary = folder.summary()
     records = sorted(folder.records(), key=lambda r: r["run"])
-    if not (folder.path / "histogram.png").is_file():  # the study draws it before its summary
+    histogram = folder.path / "histogram.png"
+    if records:  # drawn by the study; again here, in the report's style and format
         scores = [r["fitness"] for r in records]
-        plot_histogram(scores, summary["n_tests"], folder.path / "histogram.png", summary["game"])
+        plot_histogram(scores, summary["n_tests"], histogram, summary["game"])
     ci, mci = summary["iqm_ci95"], summary["mean_ci95"]
     floor_record = summary.get("floor")
     floor_cell = (
@@ -465,8 +488,7 @@ def _repeat_section(
         "",
         *_genes_table(folder, summary["genes"]),
         "",
-        "![fitness histogram](histogram.png)",
-        "",
+        *image("fitness histogram", Path("."), histogram),
         "| statistic | value |",
         "|---|---|",
         f"| runs | {summary['runs']} |",
@@ -531,14 +553,14 @@ def _weights_section(
         lines += [
             f"Altruism of run {runs[median]} (the median run):",
             "",
-            f"![altruism: cost against benefit]({Path(figure).name})",
-            "",
+            *image("altruism: cost against benefit", Path("."), figure),
         ]
     if game.report is not None:
         rollout = game.evaluate(exp, actors[median : median + 1], record=True)
         figures = game.report(exp, rollout, test, folder.path)
         lines += [f"Test game {test} played by run {runs[median]} (the median run):", ""]
-        lines += [f"![{Path(f).name}]({Path(f).name})" for f in figures] + [""]
+        for f in figures:
+            lines += image(Path(f).name, Path("."), f)
     return lines
 
 
@@ -560,6 +582,7 @@ def write_report(
     contrast_w: float | None = None,
     contrast_runs: int | None = None,
     contrast: bool = True,
+    figure_format: str = "png",
 ) -> Path:
     """Write ``report.md`` into the folder and return its path.
 
@@ -567,6 +590,7 @@ def write_report(
     the folder's runs; 4 for a repeat study) set the selfish contrast; ``contrast=False`` or
     ``contrast_runs=0`` trains none (the table then holds the folder's own row only). ``test``
     None: test game 0, or for a tune folder the game its ``best/`` stage showed (a passed one).
+    ``figure_format`` pdf or svg writes every figure in that vector format too, beside its PNG.
     """
     folder = RunFolder.open(path)
     kind = folder.kind
@@ -578,14 +602,22 @@ def write_report(
     else:
         genes = folder.genes
     w = (contrast_w if contrast_w is not None else selfish_w(genes)) if contrast else None
+    with formatting(figure_format):
+        body = _body(folder, kind, test, w, contrast_runs)
+    name = folder.path.name
+    text = "\n".join([f"# altruism-mj report: {name}", "", f"Folder kind: {kind}.", "", *body])
+    out = folder.path / "report.md"
+    atomic_write_text(out, text + "\n")
+    return out
+
+
+def _body(
+    folder: RunFolder, kind: str, test: int, w: float | None, contrast_runs: int | None
+) -> list[str]:
     if kind == "train":
         body = ["## Training", "", *_train_section(folder, Path("."), test, w, contrast_runs)]
     elif kind == "tune":
         body = _tune_section(folder, test, w, contrast_runs)
     else:
         body = _repeat_section(folder, test, w, contrast_runs)
-    name = folder.path.name
-    text = "\n".join([f"# altruism-mj report: {name}", "", f"Folder kind: {kind}.", "", *body])
-    out = folder.path / "report.md"
-    atomic_write_text(out, text + "\n")
-    return out
+    return body
