@@ -87,7 +87,7 @@ def test_report_and_render_write_pngs_and_a_non_blank_mp4(trained_run, tmp_path)
         "1",
         "--out",
         str(video),
-        "--width",
+        "--width",  # the pre-HUD flags still work (hidden); --size 320x240 is the new form
         "320",
         "--height",
         "240",

@@ -73,7 +73,7 @@ def test_every_verb_runs_from_an_installed_wheel(installed):
     assert config["experiment"]["game"]["timestep"] == 0.05  # from the shipped quick.toml
     evaluated = _run([cli, "evaluate", "t"], work, env).strip().splitlines()[-1]
     assert json.loads(evaluated)["matches_summary"] is True
-    _run([cli, "render", "t", "--width", "160", "--height", "120"], work, env)
+    _run([cli, "render", "t", "--size", "160x120"], work, env)
     assert (work / "t" / "test_0.mp4").stat().st_size > 1_000
     _run([cli, "report", "t"], work, env)
     assert (work / "t" / "training_curve.png").is_file()

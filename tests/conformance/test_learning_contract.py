@@ -99,7 +99,7 @@ def _check_render(game, run, video) -> None:
     """A game with a replay renders a test game to a non-blank MP4 of the asked size; one
     without says so in one line."""
     args = ["render", str(run), "--test", "1", "--out", str(video), "--fps", "5"]
-    rendered = run_cli(*args, "--width", "160", "--height", "120")
+    rendered = run_cli(*args, "--size", "160x120")
     if game.replay is None:
         assert rendered.returncode == 2 and "has no replay" in rendered.stderr
         return
