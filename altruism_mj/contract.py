@@ -178,6 +178,9 @@ class GameSpec(Generic[C]):
     random_action: Callable[[np.random.Generator, Any], Any] | None = None
     #: re-runs the documented procedure of the current test set (a test compares the file)
     generate_tests: Callable[[], Any] | None = None
+    #: ``captions() -> altruism_mj.captions.GameCaptions``: what the video HUD says of a played
+    #: game (agents' states, landmarks, verdict) and its camera; None: names, clock, verdict
+    captions: Callable[[], Any] | None = None
 
     def make_core(self, n_envs: int, config: C, nthread: int = 0) -> BatchedGame:
         return self.core(n_envs, config, nthread=nthread)

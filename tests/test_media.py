@@ -19,9 +19,10 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from altruism_mj.captions import Played, captions_of, stag_hunt_goals
+from altruism_mj.captions import Played, captions_of
 from altruism_mj.errors import AltruismError
 from altruism_mj.games import game_spec
+from altruism_mj.games.stag_hunt.captions import goals as stag_hunt_goals
 from altruism_mj.gl import offscreen_renderer
 from altruism_mj.hud import SIZES, Painter, View, font
 from altruism_mj.play import play
@@ -224,7 +225,7 @@ def test_room_crashes_are_marked_where_they_happen_and_states_read_out():
     for env in range(len(starts)):
         game = Played.of(played, env)
         game.trace = {k: v[: game.frames] for k, v in game.trace.items()}
-        caption = captions_of("room").caption(game, config, model, spec.agents)
+        caption = captions_of(spec).caption(game, config, model, spec.agents)
         rank, crash = game.outcome["exit_rank"], game.outcome["crash_step"]
         assert len(caption.events) == int((crash >= 0).sum())
         for when, mark in caption.events:

@@ -97,3 +97,25 @@ def test_recorded_traces_end_in_nan_and_cover_every_step(spec):
         shortest = int(played.steps.argmin())
         if played.steps[shortest] + 1 < len(played.time):
             assert np.isnan(trace[shortest, -1]).all(), name
+
+
+@pytest.mark.parametrize("spec", SPECS, ids=IDS)
+def test_the_captions_read_every_frame_of_a_played_game(spec):
+    """The video HUD's captions (the game's own, or the generic ones) caption a recorded game:
+    a state per agent and frame, and a verdict that is the game's outcome."""
+    from altruism_mj.captions import Played, captions_of
+
+    config = spec.config_type()
+    name = spec.altruist or next(iter(spec.policies), None)
+    if name is None:
+        pytest.skip("the game declares no scripted policy")
+    starts = spec.test_starts(spec.test_version)[:2]
+    played = play(spec.core, config, starts, spec.policy(name, config), record=True)
+    model = spec.build_model(config)
+    for env in range(len(starts)):
+        game = Played.of(played, env)
+        game.trace = {k: v[: game.frames] for k, v in game.trace.items()}
+        caption = captions_of(spec).caption(game, config, model, tuple(spec.agents))
+        assert len(caption.states) == game.frames
+        assert all(len(row) == len(spec.agents) for row in caption.states)
+        assert caption.verdict[0] == game.success

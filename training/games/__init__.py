@@ -16,7 +16,7 @@ policy against every agent's selfish counterfactual, :func:`altruism_mj.altruism
 from __future__ import annotations
 
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Generic, Protocol, TypedDict, TypeVar, Unpack
@@ -168,6 +168,9 @@ class GameLearning(Generic[E, R]):
     #: ``learning_step(exp) -> seconds`` between two learning steps (the hallway's control
     #: period, an HLP's decision period); with ``exp.learner.gamma_step`` it converts gammas
     learning_step: Callable[[E], float] | None = None
+    #: traces the video captions read that only the learning side can compute, by name:
+    #: ``trace(exp, played) -> (T, agents)`` (the stag hunt: the goal each hunter steers to)
+    video_traces: Mapping[str, Callable[[E, Any], np.ndarray]] | None = None
 
     @classmethod
     def from_module(
@@ -191,6 +194,7 @@ class GameLearning(Generic[E, R]):
             "greedy": getattr(learning, "greedy_policy", None),
             "selfish": getattr(learning, "selfish_policy", None),
             "learning_step": getattr(learning, "learning_step", None),
+            "video_traces": getattr(learning, "VIDEO_TRACES", None),
             "report": None if figures is None else figures.plot_test_game,
         }
         if "agents" not in fields:  # read the benchmark's registry only when needed
@@ -245,6 +249,7 @@ class LearningFields(TypedDict, Generic[E, R], total=False):
     certified: Callable[[E], bool] | None
     naive: str | None
     learning_step: Callable[[E], float] | None
+    video_traces: Mapping[str, Callable[[E, Any], np.ndarray]] | None
 
 
 def _spec_agents(fields: LearningFields[Any, Any], name: str) -> tuple[str, ...]:

@@ -41,31 +41,6 @@ from training.run.report import check_test
 COMPARE = ("selfish",)
 
 
-def _stag_hunt_goal(exp: Any, played: Played) -> np.ndarray:
-    """(T, A) the goal each stag hunter is steered to (1 stag, 2 berries; 0 none): the goal
-    whose steering, the learned LLP's or the straight line's, gives exactly the heading the
-    policy chose. The policies keep their choice to themselves; their actions show it."""
-    from altruism_mj.games.stag_hunt.core import BERRIES, STAG, heading_to
-    from training.games.stag_hunt.learning import llp_steer
-
-    xy, heading = played.trace["position"], played.trace["heading"]
-    known = np.isfinite(heading)
-    xy = np.nan_to_num(xy)
-    steer, goals = llp_steer(exp), exp.game.goals()
-    aim = np.nan_to_num(heading)
-    miss = {}
-    for code in (STAG, BERRIES):
-        targets = np.full(heading.shape, code, dtype=np.int64)
-        candidates = (steer(xy, targets), heading_to(goals, xy, targets))
-        miss[code] = np.min([np.abs(np.angle(np.exp(1j * (c - aim)))) for c in candidates], axis=0)
-    goal = np.where(miss[STAG] <= miss[BERRIES], STAG, BERRIES)
-    return np.where(known, goal, 0)
-
-
-#: extra traces a game's captions read, computed on the learning side: name -> function
-EXTRA_TRACES: dict[str, dict[str, Any]] = {"stag_hunt": {"goal": _stag_hunt_goal}}
-
-
 @dataclass
 class Options:
     """How a test game is rendered (the ``render`` command's options)."""
@@ -167,7 +142,7 @@ def play_test(
     end = holder["env"].snapshot(None)
     games = [_ended(episodes, end, e) for e in range(n)]
     for played in games:
-        for name, extra in EXTRA_TRACES.get(spec.name, {}).items():
+        for name, extra in (game.video_traces or {}).items():
             played.trace[name] = extra(exp, played)
     return games, titles
 
@@ -195,7 +170,7 @@ def panels(
         raise RunFolderError(f"game '{game.name}' cannot be rendered (it has no replay)")
     spec = game.game_spec()
     agents = tuple(spec.agents if spec is not None else game.agents)
-    style = captions_of(spec.name if spec is not None else game.name)
+    style = captions_of(spec)
     out = []
     for i, (played, title) in enumerate(zip(games, titles, strict=True)):
         recorded = SimpleNamespace(
@@ -282,7 +257,7 @@ def _tee(
 def default_camera(game: GameLearning) -> str:
     """The game's default camera (captions), or ``angled``."""
     spec = game.game_spec()
-    return captions_of(spec.name if spec is not None else game.name).camera
+    return captions_of(spec).camera
 
 
 def render_test(

@@ -38,6 +38,7 @@ SPEC: GameSpec[HallwayConfig] = GameSpec(
     individual_reward="own progress (m) plus own terminal reward (+15 together, +3 alone)",
     env=lazy("altruism_mj.games.hallway.env:HallwayEnv"),
     bench_scene=lazy("altruism_mj.games.hallway.bench_scene:bench_scene"),
+    captions=lazy("altruism_mj.games.hallway.captions:captions"),
     reward_terms=REWARD_TERMS,
     individual_terms=INDIVIDUAL_TERMS,
     random_action=lambda rng, env: rng.uniform(-3.0, 3.0, (env.n_envs, 2)),

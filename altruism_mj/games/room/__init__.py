@@ -45,6 +45,7 @@ SPEC: GameSpec[RoomConfig] = GameSpec(
     individual_reward="exit-order reward (8 ... 4) or the crash reward (-2), plus decision costs",
     env=lazy("altruism_mj.games.room.env:RoomEnv"),
     bench_scene=lazy("altruism_mj.games.room.bench_scene:bench_scene"),
+    captions=lazy("altruism_mj.games.room.captions:captions"),
     reward_terms=REWARD_TERMS,
     individual_terms=INDIVIDUAL_TERMS,
     random_action=random_action,

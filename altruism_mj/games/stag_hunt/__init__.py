@@ -45,6 +45,7 @@ SPEC: GameSpec[StagHuntConfig] = GameSpec(
     individual_reward="stag share 10/k with k >= 2 hunters, -2 for a lone hunter, 4 for berries",
     env=lazy("altruism_mj.games.stag_hunt.env:StagHuntEnv"),
     bench_scene=lazy("altruism_mj.games.stag_hunt.bench_scene:bench_scene"),
+    captions=lazy("altruism_mj.games.stag_hunt.captions:captions"),
     reward_terms=REWARD_TERMS,
     individual_terms=INDIVIDUAL_TERMS,
     random_action=lambda rng, env: rng.uniform(-np.pi, np.pi, (env.n_envs, 3)),

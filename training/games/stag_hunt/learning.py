@@ -15,6 +15,7 @@ so learners are laid out run-major, learner = 3 * run + agent.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -29,6 +30,7 @@ from altruism_mj.games.stag_hunt import (
     StagHuntConfig,
     Steer,
     best_response,
+    heading_to,
 )
 from altruism_mj.games.stag_hunt.testset import STAG_HUNT_VERSION, stag_hunt_tests
 from training.learners import hierarchical, hierarchical_trainer
@@ -250,3 +252,27 @@ EXPERIMENT = StagHuntExperiment
 def learning_step(exp: StagHuntExperiment) -> float:
     """Seconds between two learning steps of an HLP: one decision period."""
     return exp.game.decision_period
+
+
+# video ----------------------------------------------------------------------------------------
+def steered_goal(exp: StagHuntExperiment, played: Any) -> np.ndarray:
+    """(T, A) the goal each hunter is steered to (1 stag, 2 berries; 0 none): the goal whose
+    steering, the learned LLP's or the straight line's, gives exactly the heading the policy
+    chose. The policies keep their choice to themselves; their actions show it. ``played`` is
+    an :class:`altruism_mj.captions.Played` (traces ``position``, ``heading``)."""
+    xy, heading = played.trace["position"], played.trace["heading"]
+    known = np.isfinite(heading)
+    xy = np.nan_to_num(xy)
+    steer, goals = llp_steer(exp), exp.game.goals()
+    aim = np.nan_to_num(heading)
+    miss = {}
+    for code in (STAG, BERRIES):
+        targets = np.full(heading.shape, code, dtype=np.int64)
+        candidates = (steer(xy, targets), heading_to(goals, xy, targets))
+        miss[code] = np.min([np.abs(np.angle(np.exp(1j * (c - aim)))) for c in candidates], axis=0)
+    goal = np.where(miss[STAG] <= miss[BERRIES], STAG, BERRIES)
+    return np.where(known, goal, 0)
+
+
+#: the traces the video captions read that only the learned steering can tell
+VIDEO_TRACES = {"goal": steered_goal}
