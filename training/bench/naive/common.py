@@ -35,6 +35,29 @@ class DenseFuzzy:
         return phi / phi.sum()
 
 
+class DenseActorCritic:
+    """One fuzzy actor-critic over all rules: actor ``w`` and critic ``z``, dense vectors."""
+
+    def __init__(self, n_rules, gamma, sigma, alpha, beta, limit, rng):
+        self.w = np.zeros(n_rules)
+        self.z = np.zeros(n_rules)
+        self.gamma, self.sigma, self.alpha, self.beta = gamma, sigma, alpha, beta
+        self.limit = limit
+        self.rng = rng
+
+    def act(self, phi):
+        """(u, u'): the greedy output and the explored one, both clipped to the limits."""
+        u = float(np.clip(phi @ self.w, -self.limit, self.limit))
+        taken = float(np.clip(u + self.sigma * self.rng.standard_normal(), -self.limit, self.limit))
+        return u, taken
+
+    def td(self, phi, exploration, reward, v_next):
+        """One TD step: critic towards r + gamma V(s'), actor along the exploration."""
+        delta = reward + self.gamma * v_next - phi @ self.z
+        self.z += self.alpha * delta * phi
+        self.w += self.beta * delta * exploration * phi
+
+
 def run_main(
     description: str,
     experiment: type,

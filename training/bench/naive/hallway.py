@@ -27,30 +27,16 @@ import mujoco
 import numpy as np
 
 from altruism_mj.games.hallway import build_model
-from training.bench.naive.common import DenseFuzzy, run_main
+from training.bench.naive.common import DenseActorCritic, DenseFuzzy, run_main
 from training.games.hallway.learning import HallwayExperiment
 
 
-class DenseFACL:
-    """One agent's fuzzy actor-critic over all rules."""
-
-    def __init__(self, n_rules, gamma, sigma, alpha, beta, limit, rng):
-        self.w = np.zeros(n_rules)
-        self.z = np.zeros(n_rules)
-        self.gamma, self.sigma, self.alpha, self.beta = gamma, sigma, alpha, beta
-        self.limit = limit
-        self.rng = rng
-
-    def act(self, phi):
-        u = float(np.clip(phi @ self.w, -self.limit, self.limit))
-        taken = float(np.clip(u + self.sigma * self.rng.standard_normal(), -self.limit, self.limit))
-        return u, taken
+class DenseFACL(DenseActorCritic):
+    """One agent's fuzzy actor-critic over all rules, learning every control step."""
 
     def learn(self, phi, u, taken, reward, phi_next, terminal):
         v_next = 0.0 if terminal else phi_next @ self.z
-        delta = reward + self.gamma * v_next - phi @ self.z
-        self.z += self.alpha * delta * phi
-        self.w += self.beta * delta * (taken - u) * phi
+        self.td(phi, taken - u, reward, v_next)
 
 
 class Hallway:

@@ -40,19 +40,15 @@ import mujoco
 import numpy as np
 
 from altruism_mj.games.room import AGENTS, CRASH_PARK, DOOR, EXIT_PARK, EXIT_Y, build_model
-from training.bench.naive.common import DenseFuzzy, run_main
+from training.bench.naive.common import DenseActorCritic, DenseFuzzy, run_main
 from training.games.room.learning import RoomExperiment, low_level_policies
 
 
-class SharedHLP:
+class SharedHLP(DenseActorCritic):
     """The five robots' one high-level fuzzy actor-critic over all rules, and their decisions."""
 
     def __init__(self, n_rules, gamma, sigma, alpha, beta, limit, rng, n_robots=5):
-        self.w = np.zeros(n_rules)
-        self.z = np.zeros(n_rules)
-        self.gamma, self.sigma, self.alpha, self.beta = gamma, sigma, alpha, beta
-        self.limit = limit
-        self.rng = rng
+        super().__init__(n_rules, gamma, sigma, alpha, beta, limit, rng)
         self.open = [None] * n_robots  # (phi, exploration) of each robot's decision in force
         self.collected = [0.0] * n_robots
 
@@ -74,9 +70,7 @@ class SharedHLP:
             self._learn(closing)
         taken = {}
         for i, phi in phis.items():
-            u = float(np.clip(phi @ self.w, -self.limit, self.limit))
-            noise = self.sigma * self.rng.standard_normal()
-            taken[i] = float(np.clip(u + noise, -self.limit, self.limit))
+            u, taken[i] = self.act(phi)
             self.open[i], self.collected[i] = (phi, taken[i] - u), 0.0
         return taken
 

@@ -28,41 +28,31 @@ import mujoco
 import numpy as np
 
 from altruism_mj.games.stag_hunt import AGENTS, build_model
-from training.bench.naive.common import DenseFuzzy, run_main
+from training.bench.naive.common import DenseActorCritic, DenseFuzzy, run_main
 from training.games.stag_hunt.learning import StagHuntExperiment, low_level_policies
 
 NONE, STAG, BERRIES = 0, 1, 2
 
 
-class DenseHLP:
+class DenseHLP(DenseActorCritic):
     """One agent's high-level fuzzy actor-critic over all rules, with its open decision."""
 
     def __init__(self, n_rules, gamma, sigma, alpha, beta, limit, rng):
-        self.w = np.zeros(n_rules)
-        self.z = np.zeros(n_rules)
-        self.gamma, self.sigma, self.alpha, self.beta = gamma, sigma, alpha, beta
-        self.limit = limit
-        self.rng = rng
+        super().__init__(n_rules, gamma, sigma, alpha, beta, limit, rng)
         self.open = None  # (phi, exploration) of the decision in force
         self.collected = 0.0
-
-    def learn(self, phi, exploration, reward, v_next):
-        delta = reward + self.gamma * v_next - phi @ self.z
-        self.z += self.alpha * delta * phi
-        self.w += self.beta * delta * exploration * phi
 
     def decide(self, phi):
         """Close the open decision towards V(phi), then take a new one; returns the output."""
         if self.open is not None:
-            self.learn(*self.open, self.collected, phi @ self.z)
-        u = float(np.clip(phi @ self.w, -self.limit, self.limit))
-        taken = float(np.clip(u + self.sigma * self.rng.standard_normal(), -self.limit, self.limit))
+            self.td(*self.open, self.collected, phi @ self.z)
+        u, taken = self.act(phi)
         self.open, self.collected = (phi, taken - u), 0.0
         return taken
 
     def finish(self, reward):
         if self.open is not None:
-            self.learn(*self.open, self.collected + reward, 0.0)
+            self.td(*self.open, self.collected + reward, 0.0)
         self.open, self.collected = None, 0.0
 
 
