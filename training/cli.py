@@ -265,10 +265,23 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _check_ray_address(args: argparse.Namespace) -> None:
+    """Refuse an unreachable ``--address`` before a command makes its run folder (the full
+    check, token and node versions, follows when the executor joins the cluster)."""
+    if getattr(args, "executor", None) != "ray":
+        return
+    from training.study.cluster import check_reachable, resolve_address
+
+    address = resolve_address(args.address)
+    if address not in (None, "auto"):
+        check_reachable(address)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
+        _check_ray_address(args)
         if args.command == "train":
             from training.run.commands import train_command
 

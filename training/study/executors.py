@@ -6,13 +6,17 @@ seeds, and callers split work into chunks that do not depend on the worker count
 
 A task that raises is retried (``retries`` times, default 2) and then fails the whole map with
 :class:`TaskFailed`, which names the task (callers pass ``describe`` to name members and seeds).
-A failure is never turned into a default result.
+A failure is never turned into a default result. On Ray, a task whose worker or node was lost
+is resubmitted without counting as a failure (up to ``lost_retries`` times), and joining a
+cluster checks the address, the token and every node's versions first
+(:mod:`training.study.cluster`, docs/cluster.md).
 """
 
 from __future__ import annotations
 
 import multiprocessing
 import os
+import sys
 from collections.abc import Callable, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
@@ -20,6 +24,7 @@ from types import TracebackType
 from typing import Any
 
 from altruism_mj.errors import ConfigError
+from training.study import cluster
 
 Task = tuple[Any, ...]
 OnDone = Callable[[int, Any], None]
@@ -27,6 +32,7 @@ Describe = Callable[[int, Task], str]
 
 EXECUTORS = ("serial", "process", "ray")
 DEFAULT_RETRIES = 2
+DEFAULT_LOST_RETRIES = 5
 
 
 class TaskFailed(RuntimeError):
@@ -179,14 +185,25 @@ class RayExecutor(Executor):
     """Ray tasks, on a local instance or on a cluster joined with ``address``.
 
     Ray's own retries are off (``max_retries=0``) so that failures follow the same rule as the
-    other executors. On a cluster, the ``training`` package must be importable on every node.
-    Only a Ray instance (or connection) started here is shut down by :meth:`close`.
+    other executors: a task that raises is retried ``retries`` times. A task whose worker or
+    node was lost (SIGKILL, the OOM killer, a node leaving) did nothing wrong; it is resubmitted
+    up to ``lost_retries`` times, so a long GA survives losing nodes.
+
+    Joining a cluster (``address``, or ``$RAY_ADDRESS``) goes through
+    :mod:`training.study.cluster`: an unreachable address, a refused token and a node with
+    another version of the package each end in one :class:`~training.study.cluster.ClusterError`
+    before any task is sent, and nodes that join later are checked before the next map. Only a
+    Ray instance (or connection) started here is shut down by :meth:`close`.
     """
 
     kind = "ray"
 
     def __init__(
-        self, workers: int | None, address: str | None, retries: int = DEFAULT_RETRIES
+        self,
+        workers: int | None,
+        address: str | None,
+        retries: int = DEFAULT_RETRIES,
+        lost_retries: int = DEFAULT_LOST_RETRIES,
     ) -> None:
         try:
             import ray
@@ -194,17 +211,29 @@ class RayExecutor(Executor):
             raise ConfigError("ray is not installed: pip install 'altruism-mj[ray]'") from None
         self._ray = ray
         self._started = False
+        self._nodes: cluster.NodeCheck | None = None
+        self.lost_retries = lost_retries
+        address = cluster.resolve_address(address)
         if not ray.is_initialized():
             if address is not None:
-                ray.init(address=address, log_to_driver=False)
-            else:
+                cluster.connect(ray, address, _worker_env())
+                self._started = True
+                try:
+                    self._nodes = cluster.NodeCheck(ray, address)
+                    self._nodes.new()
+                except BaseException:
+                    self.close()
+                    raise
+                print(self._nodes.summary(), file=sys.stderr)
+            else:  # "local": a private instance, even where `ray start` runs a cluster
                 ray.init(
+                    address="local",
                     num_cpus=workers or os.cpu_count() or 1,
                     include_dashboard=False,
                     log_to_driver=False,
                     runtime_env={"env_vars": {"PYTHONPATH": _pythonpath()}},
                 )
-            self._started = True
+                self._started = True
         total = int(ray.cluster_resources().get("CPU", 1))
         super().__init__(workers or total, retries)
         self._remote: dict[Callable[..., Any], Any] = {}
@@ -217,11 +246,15 @@ class RayExecutor(Executor):
         describe: Describe | None = None,
     ) -> list[Any]:
         ray = self._ray
+        if self._nodes is not None:
+            self._nodes.new()  # nodes that joined since the last map, before they get work
         remote = self._remote.get(fn)
         if remote is None:
             remote = self._remote[fn] = ray.remote(max_retries=0, num_cpus=1)(fn)
+        lost_kinds = cluster.lost_errors(ray)
         results: list[Any] = [None] * len(tasks)
         failures = [0] * len(tasks)
+        lost = [0] * len(tasks)
         refs = {remote.remote(*task): i for i, task in enumerate(tasks)}
         while refs:
             done, _ = ray.wait(list(refs), num_returns=1)
@@ -230,11 +263,17 @@ class RayExecutor(Executor):
                 try:
                     results[i] = ray.get(ref)
                 except Exception as exc:
-                    failures[i] += 1
-                    if failures[i] > self.retries:
-                        for other in refs:
-                            ray.cancel(other)
-                        raise self._failed(i, tasks[i], exc, describe) from exc
+                    if isinstance(exc, lost_kinds) and lost[i] < self.lost_retries:
+                        lost[i] += 1
+                    else:
+                        failures[i] += 1
+                        if failures[i] > self.retries:
+                            for other in refs:
+                                ray.cancel(other)
+                            cause = (
+                                exc.cause if isinstance(exc, ray.exceptions.RayTaskError) else exc
+                            )
+                            raise self._failed(i, tasks[i], cause or exc, describe) from exc
                     refs[remote.remote(*tasks[i])] = i
                     continue
                 if on_done is not None:
@@ -245,6 +284,15 @@ class RayExecutor(Executor):
         if self._started:
             self._ray.shutdown()
             self._started = False
+
+
+def _worker_env() -> dict[str, Any] | None:
+    """What a cluster's workers need from this driver's environment: only the plugin list (the
+    package itself is installed on every node; see docs/cluster.md)."""
+    from altruism_mj.plugins import PLUGINS_VARIABLE
+
+    plugins = os.environ.get(PLUGINS_VARIABLE)
+    return {"env_vars": {PLUGINS_VARIABLE: plugins}} if plugins else None
 
 
 def _pythonpath() -> str:
