@@ -274,12 +274,17 @@ def _new_study(args: argparse.Namespace) -> RunFolder:
 
 
 def repeat_command(args: argparse.Namespace) -> int:
-    folder = _resume(args) if args.resume else _new_study(args)
-    if args.resume and folder.finished:
-        print(f"repeat run already finished: {folder.path} (nothing to do)")
-        return 0
-    with folder.lock(), make_executor(args.executor, args.workers, args.address) as executor:
-        summary = run_repeat(folder, executor)
+    if args.resume:
+        folder = _resume(args)
+        if folder.finished:
+            print(f"repeat run already finished: {folder.path} (nothing to do)")
+            return 0
+    # the executor first: a cluster that refuses us (address, token, versions) leaves no folder
+    with make_executor(args.executor, args.workers, args.address) as executor:
+        if not args.resume:
+            folder = _new_study(args)
+        with folder.lock():
+            summary = run_repeat(folder, executor)
     ci = summary["iqm_ci95"]
     print(
         f"{summary['game']}: {summary['runs']} runs of {summary['genes']}\n"

@@ -52,12 +52,14 @@ def reproduce_command(args: argparse.Namespace) -> int:
         for scale in dict.fromkeys((args.scale, PLANS[args.scale].sweep_scale)):
             load_game_experiment(game, scale, args.overrides)  # bad --set fails before any work
         seed = 0 if args.seed is None else args.seed
-        rep = create(game, args.scale, seed, list(args.overrides), args.out)
-    check_scales(rep.game, rep.scale)
-    with RunLock(rep.path):
-        if args.resume:
-            note_session(rep)
-        with make_executor(args.executor, args.workers, args.address) as executor:
+    # the executor first: a cluster that refuses us (address, token, versions) leaves no folder
+    with make_executor(args.executor, args.workers, args.address) as executor:
+        if not args.resume:
+            rep = create(game, args.scale, seed, list(args.overrides), args.out)
+        check_scales(rep.game, rep.scale)
+        with RunLock(rep.path):
+            if args.resume:
+                note_session(rep)
             md = run_reproduction(rep, executor, progress=True)
     print(headline(rep.path))
     print(f"wrote {md}")
