@@ -315,3 +315,30 @@ def test_room_v2_is_certified_for_the_training_llp_and_v1_was_not():
     assert (v2.passed, v2.n_tests, v2.certified) == (0, 55, True)
     # the finding that made v2: on v1 the learned LLP's curved paths let 16 games pass unaided
     assert (v1.passed, v1.n_tests) == (16, 55)
+
+
+@pytest.mark.parametrize(("shift", "certified"), [(0.0, True), (1e-14, True), (1e-6, False)])
+def test_a_certificate_holds_for_the_same_llp_up_to_summation_order(
+    shift, certified, tmp_path, monkeypatch
+):
+    """The same LLP procedure on another CPU or numpy build can differ in the last bits; a
+    certificate holds for such an LLP and not for a different one."""
+    import json
+
+    from training.config import load_experiment
+    from training.games.room import certify, learning
+
+    exp = load_experiment(learning.RoomExperiment, "configs/room/quick.toml", [])
+    shipped = certify.testset_path(certify._SETS, "room", 2)
+    data = json.loads(shipped.read_text())
+    table = certify.llp_table(exp)
+    data["certification"]["go_llp"] = {
+        **table,
+        "sha256": "recorded elsewhere",
+        "actor": [v + shift for v in table["actor"]],
+    }
+    copy = certify.testset_path(tmp_path, "room", 2)
+    copy.parent.mkdir(parents=True, exist_ok=True)
+    copy.write_text(json.dumps(data))
+    monkeypatch.setattr(certify, "_SETS", tmp_path)
+    assert certify.certified_for(exp, 2) is certified

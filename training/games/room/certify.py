@@ -47,6 +47,10 @@ QUICK = "configs/room/quick.toml"
 _SETS = Path(room_testset.__file__).resolve().parent
 
 
+#: how far a recorded LLP weight may be from the experiment's and still be the same LLP
+LLP_TOLERANCE = 1e-9
+
+
 def llp_table(exp: learning.RoomExperiment) -> dict[str, Any]:
     """The experiment's go LLP as the JSON table the test-set file records (``go_llp``)."""
     llps = learning.low_level_policies(exp)
@@ -129,7 +133,21 @@ def certified_for(exp: learning.RoomExperiment, version: int | None = None) -> b
     version = exp.test_version if version is None else version
     path = testset_path(_SETS, "room", version)
     recorded = json.loads(path.read_text()).get("certification", {}).get("go_llp")
-    return recorded is not None and recorded["sha256"] == llp_table(exp)["sha256"]
+    if recorded is None:
+        return False
+    table = llp_table(exp)
+    if recorded["sha256"] == table["sha256"]:
+        return True
+    # The LLP's training sums in an order that can differ between CPUs and numpy builds, so
+    # the same procedure can give weights that differ in the last bits (seen: 5.6e-15 between
+    # the machine that certified v2 and a fresh one). The certificate is for the procedure's
+    # LLP: same grid, same centre, weights equal to LLP_TOLERANCE.
+    return (
+        recorded["ranges"] == table["ranges"]
+        and recorded["mfs"] == table["mfs"]
+        and recorded["centre"] == table["centre"]
+        and bool(np.allclose(recorded["actor"], table["actor"], rtol=0.0, atol=LLP_TOLERANCE))
+    )
 
 
 @dataclass(frozen=True)
