@@ -84,6 +84,23 @@ def test_a_train_folder_without_a_command_is_a_train_folder(tmp_path, hallway):
     assert RunFolder.open(folder.path, kind="train").kind == "train"
 
 
+def test_a_folder_from_before_a_setting_existed_resumes_at_its_default(tmp_path, hallway):
+    """A setting added since the folder was written (here learner.clip_exploration) compares
+    at its default, the behaviour the folder ran with; another value is still refused."""
+    made = _folder(tmp_path, hallway)
+    config = json.loads((made.path / "config.json").read_text())
+    del config["experiment"]["learner"]["clip_exploration"]
+    (made.path / "config.json").write_text(json.dumps(config))
+    folder = RunFolder.open(made.path, kind="train")
+    exp = load_experiment(hallway.experiment, None, ["train.episodes=7"])
+    folder.check_experiment(exp)
+    unclipped = load_experiment(
+        hallway.experiment, None, ["train.episodes=7", "learner.clip_exploration=false"]
+    )
+    with pytest.raises(RunFolderError, match=r"'learner\.clip_exploration' is True in the folder"):
+        folder.check_experiment(unclipped)
+
+
 def test_old_weights_key_together_reads_as_success(tmp_path, hallway):
     folder = _folder(tmp_path, hallway)
     curve = np.array([[True, False, True]])

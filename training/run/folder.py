@@ -432,8 +432,14 @@ class RunFolder:
             raise RunFolderError(f"{self.path}: run folder has seed {self.seed}, not {seed}")
 
     def check_experiment(self, given: Any) -> None:
-        """Refuse an experiment that differs from the folder's, naming the first difference."""
-        difference = first_difference(self.config["experiment"], _normal(to_dict(given)))
+        """Refuse an experiment that differs from the folder's, naming the first difference.
+
+        The folder's config is read as its experiment type, so a setting added since the folder
+        was written compares at its default, which is the behaviour the folder ran with (the
+        project's rule for new settings: ``learner.gamma_step``, ``learner.clip_exploration``).
+        """
+        saved = _normal(to_dict(self.experiment))
+        difference = first_difference(saved, _normal(to_dict(given)))
         if difference is not None:
             raise RunFolderError(
                 f"{self.path}: config does not match the run folder's ({difference})"
