@@ -26,6 +26,8 @@ Run it: ``python -m examples.pettingzoo_learner --env hallway --iterations 20``.
 
 from __future__ import annotations
 
+import argparse
+import json
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -232,3 +234,15 @@ def train(
     result.theta = theta
     result.seconds = time.perf_counter() - started
     return result
+
+
+def env_kwarg(text: str) -> tuple[str, Any]:
+    """An env keyword from the command line, ``key=value``: the value is read as JSON where
+    it parses (numbers, lists), else as text."""
+    key, sep, value = text.partition("=")
+    if not sep or not key:
+        raise argparse.ArgumentTypeError(f"expected KEY=VALUE, got '{text}'")
+    try:
+        return key, json.loads(value)
+    except json.JSONDecodeError:
+        return key, value

@@ -15,21 +15,10 @@ from pathlib import Path
 from typing import Any
 
 from altruism_mj import envs
-from examples.pettingzoo_learner import ARSConfig, TrainResult, evaluate, train
+from examples.pettingzoo_learner import ARSConfig, TrainResult, env_kwarg, evaluate, train
 
 #: Start seeds of the before/after evaluation, apart from any the learner draws in training.
 EVAL_SEED = 1_000_000
-
-
-def _env_kwarg(text: str) -> tuple[str, Any]:
-    """``key=value`` with the value read as JSON where it parses (numbers, lists), else text."""
-    key, sep, value = text.partition("=")
-    if not sep or not key:
-        raise argparse.ArgumentTypeError(f"expected KEY=VALUE, got '{text}'")
-    try:
-        return key, json.loads(value)
-    except json.JSONDecodeError:
-        return key, value
 
 
 def write_history(path: Path, result: TrainResult, summary: dict[str, Any]) -> None:
@@ -57,7 +46,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--set",
         dest="env_kwargs",
-        type=_env_kwarg,
+        type=env_kwarg,
         action="append",
         default=[],
         metavar="KEY=VALUE",

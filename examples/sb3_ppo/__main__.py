@@ -11,20 +11,9 @@ import argparse
 import json
 import sys
 from pathlib import Path
-from typing import Any
 
+from examples.pettingzoo_learner import env_kwarg
 from examples.sb3_ppo import PATHS, PPOConfig, train
-
-
-def _env_kwarg(text: str) -> tuple[str, Any]:
-    """``key=value`` with the value read as JSON where it parses (numbers, lists), else text."""
-    key, sep, value = text.partition("=")
-    if not sep or not key:
-        raise argparse.ArgumentTypeError(f"expected KEY=VALUE, got '{text}'")
-    try:
-        return key, json.loads(value)
-    except json.JSONDecodeError:
-        return key, value
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -39,7 +28,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--set",
         dest="env_kwargs",
-        type=_env_kwarg,
+        type=env_kwarg,
         action="append",
         default=[],
         metavar="KEY=VALUE",
