@@ -11,15 +11,27 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, TypeVar
+from typing import Any, Protocol, TypeVar
 
 from altruism_mj.config import apply_overrides, from_mapping, read_toml, setting
 from altruism_mj.errors import ConfigError
 
-if TYPE_CHECKING:
-    from training.games import GameLearning
-
 T = TypeVar("T")
+
+
+class GameLearning(Protocol):
+    """What the config resolver reads of a game's learning entry
+    (:class:`training.games.GameLearning`; declared here so that the two modules do not import
+    each other): its name, experiment type and config folder."""
+
+    @property
+    def name(self) -> str: ...
+
+    @property
+    def experiment(self) -> type[Any]: ...
+
+    @property
+    def configs(self) -> Path | None: ...
 
 
 @dataclass(frozen=True)
