@@ -187,31 +187,6 @@ def _normal(data: Any) -> Any:
     return json.loads(json.dumps(data))
 
 
-def render_test(
-    game: GameLearning,
-    exp: Any,
-    actor: np.ndarray,
-    test: int,
-    out: Path,
-    camera: str | None = None,
-    fps: int = 30,
-    size: tuple[int, int] = (1280, 720),
-    compare: str | None = None,
-    **options: Any,
-) -> Path:
-    """Replay test game ``test`` with ``actor`` (one run's weights) and write it as a labelled
-    MP4 (:mod:`training.run.video`); ``compare="selfish"`` puts the selfish counterfactual
-    beside it. ``camera`` None: the game's default. Further ``options`` are
-    :class:`training.run.video.Options` fields (hud, trails, agent, gif, strip, ...)."""
-    from training.run.video import Options
-    from training.run.video import render_test as render
-
-    settings = Options(size=size, fps=fps, camera=camera, compare=compare, **options)
-    written = render(game, exp, actor, test, Path(out), settings)
-    assert written.mp4 is not None
-    return written.mp4
-
-
 def shown_by_default(summary: dict[str, Any] | None, run: int) -> int:
     """The test game ``render`` shows without ``--test``: the first passed game with an
     altruist (the summary's altruism block, when it is this run's), else the first passed,

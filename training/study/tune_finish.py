@@ -14,9 +14,10 @@ from typing import Any
 import numpy as np
 
 from training.games import get_game
-from training.run.commands import render_test, train_run
+from training.run.commands import train_run
 from training.run.folder import write_json
 from training.run.report import train_figures
+from training.run.video import Options, render_test
 
 BEST_DONE = "done.json"
 
@@ -44,10 +45,10 @@ def finish_tune(
     test = int(np.argmax(passed)) if any(passed) else 0  # show a passed game when there is one
     written = train_figures(best, test, 0)
     actor = best.weights()["actor"]
-    video = render_test(
-        game, one_run, actor[0], test, best_dir / f"test_{test}.mp4", "angled", 30, (640, 480)
+    options = Options(size=(640, 480), fps=30, camera="angled")
+    written.append(
+        str(render_test(game, one_run, actor[0], test, best_dir / f"test_{test}.mp4", options).mp4)
     )
-    written.append(str(video))
     if media is not None:
         target = Path(media) / game_name
         target.mkdir(parents=True, exist_ok=True)
