@@ -203,12 +203,11 @@ def repeat_tables(folder: RunFolder) -> dict[str, str]:
         "table_repeat.tex": table(
             caption, _label("repeat", summary["game"]), ["Statistic", "Value"], rows, "ll", source
         ),
-        "table_repeat_genes.tex": table(
+        "table_repeat_genes.tex": _genes_table(
             f"The genes of the repeat study of \\texttt{{{game}}}.",
             _label("repeat", summary["game"], "genes"),
-            _GENES_HEADER,
-            genes_rows(folder, summary["genes"]),
-            "lrrr",
+            folder,
+            summary["genes"],
             source,
         ),
     }
@@ -238,17 +237,21 @@ def repeat_tables(folder: RunFolder) -> dict[str, str]:
     return out
 
 
+def _genes_table(caption: str, label: str, folder: RunFolder, genes: Any, source: str) -> str:
+    """The genes of a run folder as a table (the train and the repeat tables share it)."""
+    return table(caption, label, _GENES_HEADER, genes_rows(folder, genes), "lrrr", source)
+
+
 def train_tables(folder: RunFolder) -> dict[str, str]:
     summary = folder.summary()
     game, source = escape(summary["game"]), str(folder.path)
     out = {
-        "table_genes.tex": table(
+        "table_genes.tex": _genes_table(
             f"Genes of the training of \\texttt{{{game}}} (fitness {summary['fitness']:.4f} on "
             f"{summary['n_tests']} test games).",
             _label("train", summary["game"], "genes"),
-            _GENES_HEADER,
-            genes_rows(folder, summary["genes"]),
-            "lrrr",
+            folder,
+            summary["genes"],
             source,
         )
     }
