@@ -189,8 +189,6 @@ def first_difference(saved: Any, given: Any, prefix: str = "") -> str | None:
     if isinstance(saved, dict) and isinstance(given, dict):
         for key in sorted(set(saved) | set(given)):
             name = f"{prefix}{key}"
-            if key not in saved and given[key] is None:
-                continue  # an optional setting added since the folder was written, left unset
             if key not in saved or key not in given:
                 return f"'{name}' is only in the {'given config' if key in given else 'folder'}"
             found = first_difference(saved[key], given[key], f"{name}.")
