@@ -182,6 +182,77 @@ class GameSpec(Generic[C]):
     #: game (agents' states, landmarks, verdict) and its camera; None: names, clock, verdict
     captions: Callable[[], Any] | None = None
 
+    @classmethod
+    def from_package(
+        cls,
+        package: str,
+        *,
+        description: str,
+        config_type: type[C],
+        core: Callable[..., BatchedGame],
+        start_shape: tuple[int, ...],
+        policies: Mapping[str, PolicyFactory],
+        selfish: str,
+        altruist: str,
+        individual_reward: str,
+        **fields: Any,
+    ) -> GameSpec[C]:
+        """The spec of a game package laid out by the convention, so the package declares only
+        what is its own (the arguments) and the rest is found by name:
+
+        - ``<package>.core``: ``AGENTS``, ``REWARD_TERMS``, ``INDIVIDUAL_TERMS``, ``build_model``
+          and ``random_action(rng, env)``;
+        - ``<package>.testset``: ``<name>_tests(version)``, ``<NAME>_VERSION`` and
+          ``generate_<name>()``, ``<name>`` being the package's last part;
+        - where the module exists, loaded only when first used: ``<package>.env:<Name>Env``
+          (PettingZoo), ``<package>.bench_scene:bench_scene`` and
+          ``<package>.captions:captions``.
+
+        ``fields`` override what is found (``name``, say). A missing name is a one-line error
+        naming the module and what it lacks.
+        """
+        from importlib import import_module
+        from importlib.util import find_spec
+
+        name = fields.pop("name", package.rpartition(".")[2])
+        rules, tests = import_module(f"{package}.core"), import_module(f"{package}.testset")
+
+        def find(module: Any, attribute: str) -> Any:
+            if not hasattr(module, attribute):
+                raise ImportError(f"game '{name}': {module.__name__} defines no '{attribute}'")
+            return getattr(module, attribute)
+
+        def optional(module: str, attribute: str) -> Callable[..., Any] | None:
+            target = f"{package}.{module}"
+            return lazy(f"{target}:{attribute}") if find_spec(target) is not None else None
+
+        camel = "".join(part.title() for part in name.split("_"))
+        found: dict[str, Any] = {
+            "agents": tuple(find(rules, "AGENTS")),
+            "reward_terms": tuple(find(rules, "REWARD_TERMS")),
+            "individual_terms": tuple(find(rules, "INDIVIDUAL_TERMS")),
+            "build_model": find(rules, "build_model"),
+            "random_action": find(rules, "random_action"),
+            "test_starts": find(tests, f"{name}_tests"),
+            "test_version": find(tests, f"{name.upper()}_VERSION"),
+            "generate_tests": find(tests, f"generate_{name}"),
+            "env": optional("env", f"{camel}Env"),
+            "bench_scene": optional("bench_scene", "bench_scene"),
+            "captions": optional("captions", "captions"),
+        }
+        return cls(
+            name=name,
+            description=description,
+            config_type=config_type,
+            core=core,
+            start_shape=start_shape,
+            policies=policies,
+            selfish=selfish,
+            altruist=altruist,
+            individual_reward=individual_reward,
+            **{**found, **fields},
+        )
+
     def make_core(self, n_envs: int, config: C, nthread: int = 0) -> BatchedGame:
         return self.core(n_envs, config, nthread=nthread)
 

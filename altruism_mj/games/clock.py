@@ -60,6 +60,13 @@ class GameClock:
                 f"timestep ({self.timestep})"
             )
 
+    def check_hierarchical_clock(self) -> None:
+        """The checks of a game that decides on a coarser grid than it controls: control in
+        physics steps, decisions in control steps, the episode in control steps."""
+        self.check_control_period()
+        self.check_decision_period()
+        self.check_episode_length()
+
     def check_decision_period(self) -> None:
         if not is_multiple(self.decision_period, self.control_period):
             raise ValueError(

@@ -14,7 +14,7 @@ import mujoco
 import numpy as np
 
 from altruism_mj.physics import BatchedSim
-from altruism_mj.robots import planar_robot
+from altruism_mj.robots import SLIDER_INTERFACE, planar_robot
 
 
 class Lockstep:
@@ -58,3 +58,85 @@ class PlanarLockstep(Lockstep):
     def agent_yaw(self) -> np.ndarray:
         """(n_envs, n_agents) body yaw, rad."""
         return self.driver.yaw()
+
+
+class SliderLockstep(Lockstep):
+    """A lockstep batch of two sliders on one axis (the hallway, the merge example): each
+    agent a slider robot with one slide joint and one force actuator.
+
+    It owns what two racers on a line share: the joint and actuator addresses, positions and
+    velocities, the SPEC 2.1 observation (own x, own v, partner x - own x, partner v) in one
+    gather, and a reset at rest. Subclasses set ``agents`` and add their rules and their own
+    per-game state to :meth:`reset`.
+    """
+
+    agents: tuple[str, ...]
+    n_agents = 2
+    obs_size = 4
+
+    def __init__(self, n_envs: int, config: Any, model: mujoco.MjModel, nthread: int = 0):
+        super().__init__(n_envs, config, model, nthread)
+        joints = [f"{a}/{SLIDER_INTERFACE.joints[0]}" for a in self.agents]
+        self.x_address = self.sim.joint_qpos_address(joints)
+        self.v_address = self.sim.joint_dof_address(joints)
+        self._u_ids = self.sim.actuator_ids(
+            [f"{a}/{SLIDER_INTERFACE.actuators[0]}" for a in self.agents]
+        )
+        self._max_steps = config.max_steps
+        # read-only constants the rules hand out where nothing happened, without allocating
+        self._zeros = np.zeros((n_envs, 2))
+        self._false = np.zeros(n_envs, dtype=bool)
+        for constant in (self._zeros, self._false):
+            constant.flags.writeable = False
+        # observation (env, agent, k) is state column _obs_columns[agent, k]: own x, own v,
+        # partner x (made relative in observations()), partner v; one gather
+        x_col = self.sim.state_columns("qpos", self.x_address)
+        v_col = self.sim.state_columns("qvel", self.v_address)
+        self._obs_columns = np.array(
+            [[x_col[i], v_col[i], x_col[1 - i], v_col[1 - i]] for i in range(2)]
+        )
+
+    def positions(self) -> np.ndarray:
+        """(n_envs, 2) x of the two agents, m."""
+        return self.sim.qpos[:, self.x_address]
+
+    def velocities(self) -> np.ndarray:
+        """(n_envs, 2) velocity along the axis, m/s."""
+        return self.sim.qvel[:, self.v_address]
+
+    def observations(self) -> np.ndarray:
+        """(n_envs, 2, 4): own x, own v, partner x - own x, partner v (SPEC 2.1)."""
+        obs = self.sim.state.take(self._obs_columns, axis=1)
+        obs[..., 2] -= obs[..., 0]
+        return obs
+
+    def state(self) -> np.ndarray:
+        """(n_envs, 4): the two x, then the two velocities."""
+        return np.concatenate([self.positions(), self.velocities()], axis=1)
+
+    def reset(self, ids: np.ndarray, starts: np.ndarray) -> None:
+        """Put environments ``ids`` at rest at x = ``starts`` (len(ids), 2)."""
+        ids = np.asarray(ids, dtype=np.int64)
+        if not len(ids):
+            return
+        self.sim.reset(ids)
+        self.sim.qpos[np.ix_(ids, self.x_address)] = starts
+        self.sim.qvel[ids] = 0.0
+        self.sim.ctrl[ids] = 0.0
+        self.sim.forward(ids)
+        self.steps[ids] = 0
+
+    def sample_starts(self, rng: np.random.Generator, n: int) -> np.ndarray:
+        """Training starts: both x uniform in ``config.start_range``, (n, 2)."""
+        lo, hi = self.config.start_range
+        return rng.uniform(lo, hi, size=(n, 2))
+
+    def replay(
+        self, time: np.ndarray, position: np.ndarray
+    ) -> tuple[mujoco.MjModel, np.ndarray, np.ndarray]:
+        """The model, frame times and per-frame qpos of one recorded game, from its x trace
+        (T, 2) (NaN after the game ended): what the renderer plays back."""
+        keep = ~np.isnan(position[:, 0])
+        qpos = np.tile(self.sim.model.qpos0, (int(keep.sum()), 1))
+        qpos[:, self.x_address] = position[keep]
+        return self.sim.model, time[keep], qpos

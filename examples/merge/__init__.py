@@ -26,44 +26,22 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from altruism_mj.contract import GameSpec, lazy
+from altruism_mj.contract import GameSpec
 from altruism_mj.games import register_game
-from examples.merge.core import (
-    AGENTS,
-    INDIVIDUAL_TERMS,
-    REWARD_TERMS,
-    MergeBatch,
-    MergeConfig,
-    build_model,
-    full_speed,
-    random_force,
-    scripted,
-    yield_to_leader,
-)
-from examples.merge.testset import MERGE_VERSION, generate_merge, merge_tests
+from examples.merge.core import MergeBatch, MergeConfig, full_speed, scripted, yield_to_leader
 
 SPEC: GameSpec[MergeConfig] = register_game(
-    GameSpec(
-        name="merge",
+    GameSpec.from_package(
+        __name__,
         description="Merge: two lanes become one; one agent must yield",
-        agents=AGENTS,
         config_type=MergeConfig,
         core=MergeBatch,
-        build_model=build_model,
-        test_starts=merge_tests,
-        test_version=MERGE_VERSION,
         start_shape=(2,),
         policies={"yield_to_leader": scripted(yield_to_leader), "full_speed": scripted(full_speed)},
         selfish="full_speed",
         altruist="yield_to_leader",
         individual_reward="own progress (m) plus own finishing reward (+10 first, +6 second), "
         "-5 to each on a collision",
-        env=lazy("examples.merge.env:MergeEnv"),
-        bench_scene=lazy("examples.merge.bench_scene:bench_scene"),
-        reward_terms=REWARD_TERMS,
-        individual_terms=INDIVIDUAL_TERMS,
-        random_action=random_force,
-        generate_tests=generate_merge,
     )
 )
 

@@ -50,7 +50,7 @@ import numpy as np
 from altruism_mj.config import setting
 from altruism_mj.contract import GameStep, Policy
 from altruism_mj.games.clock import GameClock
-from altruism_mj.physics import BatchedSim
+from altruism_mj.games.lockstep import SliderLockstep
 from altruism_mj.robots import SLIDER_INTERFACE
 from altruism_mj.scene import build_scene
 
@@ -163,87 +163,32 @@ def closest_gap(x0: np.ndarray, x1: np.ndarray, merge_x: float, finish_x: float)
     return np.where(shared, smallest, np.inf)
 
 
-class MergeBatch:
+class MergeBatch(SliderLockstep):
     """n independent merge games stepped in lockstep; each resets on its own.
 
     ``w`` is per environment, so a batch can hold many GA members at once. ``finished``
     (n_envs, 2) says who has crossed the finish line in the current game.
     """
 
-    agents: tuple[str, ...] = AGENTS
-    n_agents = 2
-    obs_size = 4
+    agents = AGENTS
 
     def __init__(self, n_envs: int, config: MergeConfig, nthread: int = 0):
-        self.config = config
-        self.n_envs = n_envs
-        self.sim = BatchedSim(build_model(config), n_envs, config.substeps, nthread=nthread)
-        joints = [f"{a}/{SLIDER_INTERFACE.joints[0]}" for a in AGENTS]
-        self.x_address = self.sim.joint_qpos_address(joints)
-        self.v_address = self.sim.joint_dof_address(joints)
-        self._u_ids = self.sim.actuator_ids(
-            [f"{a}/{SLIDER_INTERFACE.actuators[0]}" for a in AGENTS]
-        )
+        super().__init__(n_envs, config, build_model(config), nthread)
         #: N, the largest force the robot's actuator takes (what the scripts push with)
         self.force_limit = float(self.sim.model.actuator_ctrlrange[self._u_ids[0], 1])
-        self.w = np.full(n_envs, 0.5)
-        self.steps = np.zeros(n_envs, dtype=np.int64)
         self.finished = np.zeros((n_envs, 2), dtype=bool)
         self.collided = np.zeros(n_envs, dtype=bool)
         self.finish_step = np.full((n_envs, 2), -1, dtype=np.int64)
-        self._max_steps = config.max_steps
         self._all = np.ones(n_envs, dtype=bool)
-        self._false = np.zeros(n_envs, dtype=bool)
-        self._zeros = np.zeros((n_envs, 2))
-        for constant in (self._all, self._false, self._zeros):
-            constant.flags.writeable = False
+        self._all.flags.writeable = False
         self._collision = np.full((1, 2), config.reward_collision)
-        # observation (env, agent, k) is state column _obs_columns[agent, k]: own x, own v,
-        # partner x (made relative below), partner v: one gather
-        x_col = self.sim.state_columns("qpos", self.x_address)
-        v_col = self.sim.state_columns("qvel", self.v_address)
-        self._obs_columns = np.array(
-            [[x_col[i], v_col[i], x_col[1 - i], v_col[1 - i]] for i in range(2)]
-        )
 
-    # named accessors -------------------------------------------------------------------------
-    def positions(self) -> np.ndarray:
-        """(n_envs, 2) x of ada and bo, m."""
-        return self.sim.qpos[:, self.x_address]
-
-    def velocities(self) -> np.ndarray:
-        """(n_envs, 2) velocity along the track, m/s."""
-        return self.sim.qvel[:, self.v_address]
-
-    def observations(self) -> np.ndarray:
-        """(n_envs, 2, 4): own x, own v, partner x - own x, partner v."""
-        obs = self.sim.state.take(self._obs_columns, axis=1)
-        obs[..., 2] -= obs[..., 0]
-        return obs
-
-    def state(self) -> np.ndarray:
-        """(n_envs, 4): x_ada, x_bo, v_ada, v_bo."""
-        return np.concatenate([self.positions(), self.velocities()], axis=1)
-
-    # dynamics --------------------------------------------------------------------------------
     def reset(self, ids: np.ndarray, starts: np.ndarray) -> None:
-        """Put environments ``ids`` at rest at x = ``starts`` (len(ids), 2)."""
-        ids = np.asarray(ids, dtype=np.int64)
-        if not len(ids):
-            return
-        self.sim.reset(ids)
-        self.sim.qpos[np.ix_(ids, self.x_address)] = starts
-        self.sim.qvel[ids] = 0.0
-        self.sim.ctrl[ids] = 0.0
-        self.sim.forward(ids)
-        self.steps[ids] = 0
+        """Put environments ``ids`` at rest at x = ``starts`` (len(ids), 2), nobody finished."""
+        super().reset(ids, starts)
         self.finished[ids] = False
         self.collided[ids] = False
         self.finish_step[ids] = -1
-
-    def sample_starts(self, rng: np.random.Generator, n: int) -> np.ndarray:
-        lo, hi = self.config.start_range
-        return rng.uniform(lo, hi, size=(n, 2))
 
     def step(self, force: np.ndarray, ids: np.ndarray | None = None) -> GameStep:
         """Apply ``force`` (n_envs, 2) for one control period to ``ids`` (default all).
@@ -385,6 +330,6 @@ def scripted(policy) -> Policy:
     return lambda config: policy
 
 
-def random_force(rng: np.random.Generator, env: MergeBatch) -> np.ndarray:
+def random_action(rng: np.random.Generator, env: MergeBatch) -> np.ndarray:
     """Uniform forces over the actuator range, (n_envs, 2)."""
     return rng.uniform(-env.force_limit, env.force_limit, (env.n_envs, 2))

@@ -33,7 +33,7 @@ def plot_test_game(exp, rollout, test: int, out_dir: Path, run: int = 0) -> list
     position = rollout.position[run, test]
     if rollout.passed[run, test]:
         outcome = "passed: merged cleanly"
-    elif rollout.collided[run, test]:
+    elif rollout.outcome["collided"][run, test]:
         outcome = "failed: collision"
     else:
         outcome = "failed: time ran out"

@@ -24,11 +24,16 @@ import numpy as np
 
 from altruism_mj.config import setting
 from altruism_mj.contract import Policy
-from altruism_mj.play import play
 from examples.merge.core import AGENTS, FORCE_LIMIT, MergeBatch, MergeConfig
 from examples.merge.testset import MERGE_VERSION, merge_tests
 from training.config import GAConfig, RepeatConfig, TrainConfig
-from training.learners.flat_trainer import FlatTask, train_flat
+from training.learners.flat_trainer import (
+    FlatRollout,
+    FlatTask,
+    greedy_flat_policy,
+    play_greedy,
+    train_flat,
+)
 from training.learners.fuzzy import FuzzyGrid
 from training.learners.settings import FACLSettings
 from training.learners.trained import TrainedBatch, fitness
@@ -121,71 +126,27 @@ def train(
     return train_flat(task(exp), genes, seeds, progress)
 
 
-@dataclass
-class MergeRollout:
-    """Greedy test games of every run: outcomes and, when recorded, per-step trajectories."""
-
-    passed: np.ndarray  # (runs, n_tests) bool: both finished, no collision
-    collided: np.ndarray  # (runs, n_tests) bool
-    time: np.ndarray  # (T,) s
-    position: np.ndarray  # (runs, n_tests, T, 2), NaN after the game ended
-    velocity: np.ndarray  # (runs, n_tests, T, 2)
-    force: np.ndarray  # (runs, n_tests, T, 2)
-    steps: np.ndarray  # (runs, n_tests) control steps played
+#: greedy test games of every run (``passed``: both finished, no collision;
+#: ``outcome["collided"]``: the two collided)
+MergeRollout = FlatRollout
 
 
 def greedy_policy(exp: MergeExperiment, actor: np.ndarray) -> Policy:
     """The noise-free ``policy(env)`` of ``actor`` (n_envs, 2, n_rules), one row per env."""
-    grid = make_grid(exp.learner)
-    limit = exp.learner.force_limit
-    flat_weights = np.ascontiguousarray(actor).reshape(-1)
-    offsets = (np.arange(actor.shape[0] * 2) * grid.n_rules)[:, None]
-
-    def policy(env: MergeBatch) -> np.ndarray:
-        index, strength = grid.fire(env.observations().reshape(-1, N_INPUTS))
-        u = (flat_weights[index + offsets] * strength).sum(axis=1)
-        return np.clip(u, -limit, limit).reshape(-1, 2)
-
-    return policy
+    return greedy_flat_policy(task(exp), actor)
 
 
 def evaluate(
     exp: MergeExperiment, actor: np.ndarray, record: bool = False, tests: np.ndarray | None = None
-) -> MergeRollout:
+) -> FlatRollout:
     """Play every test game greedily (no noise) for every run in ``actor`` (runs, 2, n_rules)."""
     starts = merge_tests(exp.test_version) if tests is None else np.asarray(tests, dtype=float)
-    runs, n_tests = actor.shape[0], len(starts)
-    policy = greedy_policy(exp, np.repeat(actor, n_tests, axis=0))
-    played = play(
-        MergeBatch,
-        exp.game,
-        np.tile(starts, (runs, 1)),
-        policy,
-        record=record,
-        nthread=exp.train.threads,
-    )
-    frames = len(played.time)
-    traces = {
-        k: played.trace.get(k, np.empty((runs * n_tests, 0, 2))).reshape(runs, n_tests, frames, 2)
-        for k in ("position", "velocity", "force")
-    }
-    return MergeRollout(
-        passed=played.success.reshape(runs, n_tests),
-        collided=played.outcome["collided"].reshape(runs, n_tests),
-        time=played.time,
-        steps=played.steps.reshape(runs, n_tests),
-        **traces,
-    )
+    return play_greedy(task(exp), actor, starts, record)
 
 
-def replay(exp: MergeExperiment, rollout: MergeRollout, test: int, run: int = 0):
+def replay(exp: MergeExperiment, rollout: FlatRollout, test: int, run: int = 0):
     """The model, frame times and per-frame qpos of one recorded test game, for rendering."""
-    position = rollout.position[run, test]
-    keep = ~np.isnan(position[:, 0])
-    env = MergeBatch(1, exp.game)
-    qpos = np.tile(env.sim.model.qpos0, (int(keep.sum()), 1))
-    qpos[:, env.x_address] = position[keep]
-    return env.sim.model, rollout.time[keep], qpos
+    return MergeBatch(1, exp.game).replay(rollout.time, rollout.position[run, test])
 
 
 __all__ = [

@@ -22,11 +22,12 @@ from __future__ import annotations
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any, Generic, Protocol, TypeVar
+from typing import TYPE_CHECKING, Any, Generic, Protocol, TypeVar, cast
 
 import numpy as np
 
-from altruism_mj.contract import GameStep
+from altruism_mj.contract import BatchedGame, GameStep, Policy
+from altruism_mj.play import play
 from training.learners.discount import per_learning_step
 from training.learners.facl import FACL, check_finite
 from training.learners.fuzzy import FuzzyGrid
@@ -243,4 +244,68 @@ def train_flat(
         env_steps=env_steps,
         wall_seconds=time.perf_counter() - start_time,
         substeps=substeps,
+    )
+
+
+def greedy_flat_policy(task: FlatTask[Core], actor: np.ndarray) -> Policy:
+    """The noise-free ``policy(env)`` of ``actor`` (n_envs, agents, n_rules), one row per env:
+    the trainer's inputs and action shaping, the actor's output clipped to the limits."""
+    grid, agents = task.grid, task.agents
+    n_inputs = grid.n_inputs
+    observe = task.observe or (lambda env: env.observations().reshape(-1, n_inputs))
+    lo, hi = task.output_limits
+    flat_weights = np.ascontiguousarray(actor).reshape(-1)
+    offsets = (np.arange(actor.shape[0] * agents) * grid.n_rules)[:, None]
+
+    def policy(env: Core) -> Any:
+        index, strength = grid.fire(observe(env))
+        u = (flat_weights[index + offsets] * strength).sum(axis=1)
+        u = np.clip(u, lo, hi).reshape(-1, agents)
+        return u if task.action is None else task.action(u)
+
+    return policy
+
+
+@dataclass
+class FlatRollout:
+    """Greedy test games of every run: outcomes and, when recorded, per-step traces (each
+    (runs, n_tests, T, agents), NaN after the game ended; empty in T when not recorded)."""
+
+    passed: np.ndarray  # (runs, n_tests) bool: the game's success
+    time: np.ndarray  # (T,) s
+    steps: np.ndarray  # (runs, n_tests) control steps played
+    position: np.ndarray
+    velocity: np.ndarray
+    force: np.ndarray
+    outcome: dict[str, np.ndarray]  # the core's end-of-game facts, each (runs, n_tests, ...)
+
+
+def play_greedy(
+    task: FlatTask[Core], actor: np.ndarray, starts: np.ndarray, record: bool = False
+) -> FlatRollout:
+    """Play every game of ``starts`` greedily (no noise) for every run in ``actor``
+    (runs, agents, n_rules), all of them in one batch."""
+    runs, n_tests = actor.shape[0], len(starts)
+    # the trainer reads only FlatCore's part of a core; play() takes the whole contract
+    core = cast("Callable[..., BatchedGame]", task.core)
+    played = play(
+        core,
+        task.exp.game,
+        np.tile(starts, (runs,) + (1,) * (starts.ndim - 1)),
+        greedy_flat_policy(task, np.repeat(actor, n_tests, axis=0)),
+        record=record,
+        nthread=task.exp.train.threads,
+    )
+    per_test = (runs, n_tests)
+    empty = np.empty((runs * n_tests, 0, task.agents))
+    traces = {
+        name: played.trace.get(name, empty).reshape(*per_test, len(played.time), task.agents)
+        for name in ("position", "velocity", "force")
+    }
+    return FlatRollout(
+        passed=played.success.reshape(per_test),
+        time=played.time,
+        steps=played.steps.reshape(per_test),
+        outcome={k: v.reshape(*per_test, *v.shape[1:]) for k, v in played.outcome.items()},
+        **traces,
     )

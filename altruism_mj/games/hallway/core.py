@@ -38,7 +38,7 @@ import numpy as np
 from altruism_mj.config import setting
 from altruism_mj.contract import GameStep
 from altruism_mj.games.clock import GameClock
-from altruism_mj.games.lockstep import Lockstep
+from altruism_mj.games.lockstep import SliderLockstep
 from altruism_mj.robots import SLIDER_INTERFACE
 from altruism_mj.scene import build_scene
 
@@ -98,69 +98,14 @@ class HallwayStep(GameStep):
         return self.success
 
 
-class HallwayBatch(Lockstep):
+class HallwayBatch(SliderLockstep):
     """n hallway races in lockstep: forces on two sliders, the crossing found inside a step."""
 
     agents = AGENTS
-    n_agents = 2
-    obs_size = 4
 
     def __init__(self, n_envs: int, config: HallwayConfig, nthread: int = 0):
         super().__init__(n_envs, config, build_model(config), nthread)
-        joints = [f"{a}/slide_x" for a in AGENTS]
-        self.x_address = self.sim.joint_qpos_address(joints)
-        self.v_address = self.sim.joint_dof_address(joints)
-        self._u_ids = self.sim.actuator_ids([f"{a}/force_x" for a in AGENTS])
-        self._zeros = np.zeros((n_envs, 2))
-        self._zeros.flags.writeable = False
-        self._false = np.zeros(n_envs, dtype=bool)
-        self._false.flags.writeable = False
         self._ones = np.ones((1, 2))
-        self._max_steps = config.max_steps
-        # observation (env, agent, k) is state column _obs_columns[agent, k]: own x, own v,
-        # partner x (made relative below), partner v; one gather instead of two and six writes
-        x_col = self.sim.state_columns("qpos", self.x_address)
-        v_col = self.sim.state_columns("qvel", self.v_address)
-        self._obs_columns = np.array(
-            [[x_col[i], v_col[i], x_col[1 - i], v_col[1 - i]] for i in range(2)]
-        )
-
-    # named accessors -------------------------------------------------------------------------
-    def positions(self) -> np.ndarray:
-        """(n_envs, 2) x of sharon and diana, m."""
-        return self.sim.qpos[:, self.x_address]
-
-    def velocities(self) -> np.ndarray:
-        """(n_envs, 2) velocity along the hall, m/s."""
-        return self.sim.qvel[:, self.v_address]
-
-    def observations(self) -> np.ndarray:
-        """(n_envs, 2, 4): own x, own v, partner x - own x, partner v (SPEC 2.1)."""
-        obs = self.sim.state.take(self._obs_columns, axis=1)
-        obs[..., 2] -= obs[..., 0]
-        return obs
-
-    def state(self) -> np.ndarray:
-        """(n_envs, 4): x_sharon, x_diana, v_sharon, v_diana."""
-        return np.concatenate([self.positions(), self.velocities()], axis=1)
-
-    # dynamics --------------------------------------------------------------------------------
-    def reset(self, ids: np.ndarray, starts: np.ndarray) -> None:
-        """Put environments ``ids`` at rest at x = ``starts`` (len(ids), 2)."""
-        ids = np.asarray(ids, dtype=np.int64)
-        if not len(ids):
-            return
-        self.sim.reset(ids)
-        qpos = self.sim.qpos
-        qpos[np.ix_(ids, self.x_address)] = starts
-        self.sim.qvel[ids] = 0.0
-        self.sim.ctrl[ids] = 0.0
-        self.sim.forward(ids)
-        self.steps[ids] = 0
-
-    def sample_starts(self, rng: np.random.Generator, n: int) -> np.ndarray:
-        lo, hi = self.config.start_range
-        return rng.uniform(lo, hi, size=(n, 2))
 
     def step(self, force: np.ndarray, ids: np.ndarray | None = None) -> HallwayStep:
         """Apply ``force`` (n_envs, 2) for one control period to ``ids`` (default all).
@@ -253,3 +198,8 @@ def wait_for_partner(env: HallwayBatch) -> np.ndarray:
 def full_speed(env: HallwayBatch, force: float = 3.0) -> np.ndarray:
     """Scripted selfish racer, ``policy(env)``: always full force."""
     return np.full((env.n_envs, 2), force)
+
+
+def random_action(rng: np.random.Generator, env: HallwayBatch) -> np.ndarray:
+    """Uniform forces over the learners' output range, (n_envs, 2) (tests, bench)."""
+    return rng.uniform(-3.0, 3.0, (env.n_envs, 2))

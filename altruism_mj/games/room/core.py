@@ -129,16 +129,16 @@ class RoomConfig(GameClock):
     )
 
     def validate(self) -> None:
-        self.check_control_period()
-        self.check_decision_period()
-        self.check_episode_length()
+        self.check_hierarchical_clock()
 
 
 #: A robot has exited when its centre is past the wall's outer face by a robot radius.
 EXIT_Y = ROOM + WALL_THICKNESS + 0.15
 
 
-def build_model(config: RoomConfig) -> mujoco.MjModel:
+def build_model(
+    config: RoomConfig, extra_edit: Callable[[mujoco.MjSpec, list], None] | None = None
+) -> mujoco.MjModel:
     """The room with its door cut to ``door_width`` and five robots with contacts on.
 
     Assembled by :func:`altruism_mj.scene.build_scene` (point mass or diff drive, chosen by
@@ -146,7 +146,9 @@ def build_model(config: RoomConfig) -> mujoco.MjModel:
     leave the door gap, and each robot's one collision sphere (the geom whose contact bits
     include 1; a diff drive's wheels and casters use bit 2, the floor's) gets contype and
     conaffinity 1 and condim 1 (frictionless: a robot pressed to a wall slides along it instead
-    of sticking, and contacts are cheaper).
+    of sticking, and contacts are cheaper). ``extra_edit(spec, bodies)``, when given, runs after
+    these edits: a game built on this room (``room_contact``) adds its sensors and contact
+    settings there instead of repeating the room's assembly.
     """
     interface, _ = planar_robot(config.robot, config.timestep)
     half = config.door_width / 2.0
@@ -180,6 +182,8 @@ def build_model(config: RoomConfig) -> mujoco.MjModel:
                 raise ModelError(
                     f"robot '{config.robot}' needs exactly one collision sphere, has {colliding}"
                 )
+        if extra_edit is not None:
+            extra_edit(spec, bodies)
 
     return build_scene("room", config.robot, AGENTS, interface, timestep=config.timestep, edit=edit)
 
@@ -524,6 +528,12 @@ def all_go(env: RoomBatch) -> PlanarAction:
     """Everyone drives straight for the door, never waiting: the selfish script."""
     xy = env.agent_xy()
     return PlanarAction(door_heading(xy), np.ones(xy.shape[:2], dtype=bool))
+
+
+def random_action(rng: np.random.Generator, env: RoomBatch) -> PlanarAction:
+    """Uniform headings and a fair coin for go (tests, bench)."""
+    heading = rng.uniform(-np.pi, np.pi, (env.n_envs, N_ROBOTS))
+    return PlanarAction(heading, rng.random((env.n_envs, N_ROBOTS)) < 0.5)
 
 
 def go_along(steer: Steer) -> Policy:

@@ -107,9 +107,7 @@ class StagHuntConfig(GameClock):
     )
 
     def validate(self) -> None:
-        self.check_control_period()
-        self.check_decision_period()
-        self.check_episode_length()
+        self.check_hierarchical_clock()
         for name in GOALS:
             x, y = getattr(self, name)
             if not (0.0 <= x <= self.field_size and 0.0 <= y <= self.field_size):
@@ -401,6 +399,11 @@ def all_stag(config: StagHuntConfig, starts: np.ndarray) -> np.ndarray:
 def all_berries(config: StagHuntConfig, starts: np.ndarray) -> np.ndarray:
     """Targets (n, 3): everyone takes the safe berries."""
     return np.full(np.asarray(starts).shape[:2], BERRIES)
+
+
+def random_action(rng: np.random.Generator, env: StagHuntBatch) -> np.ndarray:
+    """Uniform headings, (n_envs, 3) (tests, bench)."""
+    return rng.uniform(-np.pi, np.pi, (env.n_envs, 3))
 
 
 def scripted(

@@ -19,9 +19,14 @@ from altruism_mj.config import setting
 from altruism_mj.contract import Policy
 from altruism_mj.games.hallway import HallwayBatch, HallwayConfig
 from altruism_mj.games.hallway.testset import HALLWAY_VERSION, hallway_tests
-from altruism_mj.play import play
 from training.config import GAConfig, RepeatConfig, TrainConfig
-from training.learners.flat_trainer import FlatTask, train_flat
+from training.learners.flat_trainer import (
+    FlatRollout,
+    FlatTask,
+    greedy_flat_policy,
+    play_greedy,
+    train_flat,
+)
 from training.learners.fuzzy import FuzzyGrid
 from training.learners.settings import FACLSettings
 from training.learners.trained import TrainedBatch
@@ -109,71 +114,26 @@ def train(
     return train_flat(task(exp), genes, seeds, progress)
 
 
-@dataclass
-class HallwayRollout:
-    """Greedy test games of every run: outcomes and, when recorded, per-step trajectories."""
-
-    passed: np.ndarray  # (runs, n_tests) bool
-    time: np.ndarray  # (T,) s
-    position: np.ndarray  # (runs, n_tests, T, 2), NaN after the episode ended
-    velocity: np.ndarray  # (runs, n_tests, T, 2)
-    force: np.ndarray  # (runs, n_tests, T, 2)
-    steps: np.ndarray  # (runs, n_tests) control steps taken
+#: greedy test games of every run (``passed``: finished together)
+HallwayRollout = FlatRollout
 
 
 def greedy_policy(exp: HallwayExperiment, actor: np.ndarray) -> Policy:
     """The noise-free ``policy(env)`` of ``actor`` (n_envs, 2, n_rules), one row per env."""
-    grid = make_grid(exp.learner)
-    limit = exp.learner.force_limit
-    flat_weights = np.ascontiguousarray(actor).reshape(-1)
-    offsets = (np.arange(actor.shape[0] * 2) * grid.n_rules)[:, None]
-
-    def policy(env: HallwayBatch) -> np.ndarray:
-        index, strength = grid.fire(env.observations().reshape(-1, 4))
-        u = (flat_weights[index + offsets] * strength).sum(axis=1)
-        return np.clip(u, -limit, limit).reshape(-1, 2)
-
-    return policy
+    return greedy_flat_policy(task(exp), actor)
 
 
 def evaluate(
     exp: HallwayExperiment, actor: np.ndarray, record: bool = False, tests: np.ndarray | None = None
-) -> HallwayRollout:
+) -> FlatRollout:
     """Play every test game greedily (no noise) for every run in ``actor`` (runs, 2, n_rules)."""
-    starts = (
-        hallway_tests(exp.test_version) if tests is None else np.asarray(tests, dtype=np.float64)
-    )
-    runs, n_tests = actor.shape[0], len(starts)
-    policy = greedy_policy(exp, np.repeat(actor, n_tests, axis=0))
-    played = play(
-        HallwayBatch,
-        exp.game,
-        np.tile(starts, (runs, 1)),
-        policy,
-        record=record,
-        nthread=exp.train.threads,
-    )
-    n_steps = len(played.time)
-    shape = (runs, n_tests, n_steps, 2)
-    empty = np.empty((runs * n_tests, 0, 2))
-    names = ("position", "velocity", "force")
-    trace = {k: played.trace.get(k, empty).reshape(shape) for k in names}
-    return HallwayRollout(
-        passed=played.success.reshape(runs, n_tests),
-        time=played.time,
-        steps=played.steps.reshape(runs, n_tests),
-        **trace,
-    )
+    starts = hallway_tests(exp.test_version) if tests is None else np.asarray(tests, dtype=float)
+    return play_greedy(task(exp), actor, starts, record)
 
 
-def replay(exp: HallwayExperiment, rollout: HallwayRollout, test: int, run: int = 0):
+def replay(exp: HallwayExperiment, rollout: FlatRollout, test: int, run: int = 0):
     """The model and per-step qpos of one recorded test game, for rendering."""
-    position = rollout.position[run, test]
-    keep = ~np.isnan(position[:, 0])
-    env = HallwayBatch(1, exp.game)
-    qpos = np.tile(env.sim.model.qpos0, (int(keep.sum()), 1))
-    qpos[:, env.x_address] = position[keep]
-    return env.sim.model, rollout.time[keep], qpos
+    return HallwayBatch(1, exp.game).replay(rollout.time, rollout.position[run, test])
 
 
 #: the experiment type of this game (``GameLearning.from_module`` reads it)
