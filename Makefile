@@ -10,7 +10,7 @@ SEED ?= 0
 help:
 	@echo "make demo   set up, then tune the hallway at quick scale (plots + test video in runs/demo, media/)"
 	@echo "make test   set up, then lint and run the test suite"
-	@echo "make lint   ruff check, format check and mypy over altruism_mj/ and training/"
+	@echo "make lint   ruff check, format check and mypy over altruism_mj/, training/ and examples/"
 	@echo "make bench  measure training throughput"
 	@echo "make gallery  train each game at quick scale, render the README's GIFs into media/gallery/"
 	@echo "make sb3-example  PPO (Stable-Baselines3) on the hallway via SuperSuit and the vector API"

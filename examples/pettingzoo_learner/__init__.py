@@ -114,7 +114,7 @@ class LinearPolicy:
             raise TypeError(f"observations must be a Box, got {observation_space}")
         self.obs_dim = int(np.prod(observation_space.shape))
         self.discrete = isinstance(action_space, spaces.Discrete)
-        if self.discrete:
+        if isinstance(action_space, spaces.Discrete):
             self.out_dim = int(action_space.n)
             self.start = int(action_space.start)
         elif isinstance(action_space, spaces.Box):
