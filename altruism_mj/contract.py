@@ -203,7 +203,8 @@ class GameSpec(Generic[C]):
         - ``<package>.core``: ``AGENTS``, ``REWARD_TERMS``, ``INDIVIDUAL_TERMS``, ``build_model``
           and ``random_action(rng, env)``;
         - ``<package>.testset``: ``<name>_tests(version)``, ``<NAME>_VERSION`` and
-          ``generate_<name>()``, ``<name>`` being the package's last part;
+          ``generate_<name>()``, ``<name>`` being the game's name (the package's last part
+          unless ``name=`` is given);
         - where the module exists, loaded only when first used: ``<package>.env:<Name>Env``
           (PettingZoo), ``<package>.bench_scene:bench_scene`` and
           ``<package>.captions:captions``.
