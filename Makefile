@@ -38,7 +38,7 @@ demo: setup
 	sed "s#(best/#(#g" runs/demo/report.md > media/hallway/report.md  # the media copy is flat
 
 test: setup lint
-	$(BIN)/python -m pytest -q -n auto --dist loadfile  # a worker per core; a file's fixtures stay on one
+	$(BIN)/python -m pytest -q -n auto --dist loadfile --durations=15  # a worker per core; a file's fixtures stay on one
 
 lint: setup
 	$(BIN)/ruff check .
