@@ -80,5 +80,5 @@ def test_found_parts_can_be_overridden_and_absent_modules_are_none(monkeypatch):
     assert (spec.name, spec.test_version, spec.agents) == ("lane", 7, ("a", "b"))
     assert spec.env is None and spec.bench_scene is None and spec.captions is None
     # a name given replaces the package's last part, also in the test set's three names
-    with pytest.raises(ImportError, match="lane.testset defines no 'other_tests'"):
+    with pytest.raises(ImportError, match=r"lane\.testset defines no 'other_tests'"):
         GameSpec.from_package(name, **_declared(), name="other")
