@@ -83,6 +83,9 @@ class GameCaptions:
     camera: str = "angled"  # the default camera: a scene camera, "follow" or "frame"
     framing: Framing = Framing()
     tags_show_state: bool = True  # the name tags carry the state too (few agents)
+    #: draw MuJoCo's contact points and forces (mjVIS_CONTACTPOINT, mjVIS_CONTACTFORCE) of
+    #: each replayed frame: a game whose contacts are its physics (room_contact)
+    show_contacts: bool = False
 
 
 def point(model: mujoco.MjModel, kind: str, name: str, lift: float = 0.0) -> np.ndarray | None:

@@ -87,6 +87,7 @@ class Panel:
     subtitle: str
     framing: Framing = field(default_factory=Framing)
     tags_show_state: bool = True
+    show_contacts: bool = False  # draw contact points and forces (GameCaptions.show_contacts)
 
     @property
     def end(self) -> float:
@@ -463,6 +464,10 @@ def frames(
     prepared = [_prepare(p, clock, camera, size) for p in panels]
     option = mujoco.MjvOption()
     option.sitegroup[:] = 0  # spawn and rule sites are bookkeeping, not scenery
+    contact_option = mujoco.MjvOption()
+    contact_option.sitegroup[:] = 0
+    contact_option.flags[mujoco.mjtVisFlag.mjVIS_CONTACTPOINT] = True
+    contact_option.flags[mujoco.mjtVisFlag.mjVIS_CONTACTFORCE] = True
     renderers = []
     try:
         for p in prepared:
@@ -480,7 +485,8 @@ def frames(
                 data.qpos[:] = p.qpos[k]
                 mujoco.mj_forward(p.panel.model, data)
                 view_camera = p.camera[k] if p.camera is not None else camera
-                renderer.update_scene(data, camera=view_camera, scene_option=option)
+                shown = contact_option if p.panel.show_contacts else option
+                renderer.update_scene(data, camera=view_camera, scene_option=shown)
                 if trails:
                     _trails(renderer.scene, p, k)
                 image = renderer.render()

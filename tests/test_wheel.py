@@ -89,11 +89,15 @@ def test_every_verb_runs_from_an_installed_wheel(installed):
     bench = [cli, "bench", "--seconds", "0.5", "--workers", "1", "--json", "bench.json"]
     _run(bench, work, env, timeout=600)
     report = json.loads((work / "bench.json").read_text())
-    assert sorted(report["games"]) == ["hallway", "room", "stag_hunt"], report.get("skipped")
+    games = ["hallway", "room", "room_contact", "stag_hunt"]
+    assert sorted(report["games"]) == games, report.get("skipped")
     shipped = bin_dir.parent / "lib"
     for name, row in report["games"].items():  # the shipped configs, from inside the venv
         assert Path(row["config"]).is_relative_to(shipped), row["config"]
         assert Path(row["config"]).parts[-2:] == (name, "quick.toml")
+        assert row["train_steps_per_s"] > 0, name
+        if name == "room_contact":  # no reference study: no paper config, no naive baseline
+            continue
         assert Path(row["paper_config"]).parts[-2:] == (name, "paper.toml")
-        assert row["train_steps_per_s"] > 0 and row["naive_steps_per_s"] > 0, name
+        assert row["naive_steps_per_s"] > 0, name
     assert sorted(os.listdir(work)) == ["bench.json", "g", "r", "t"]

@@ -2,8 +2,8 @@
 
 Every game's ``GameLearning`` trains, tests and reports through the same calls; a game
 registered from outside (``ALTRUISM_MJ_PLUGINS=examples.merge``) is checked by these tests
-unchanged. Tiny runs use the game's quick config (its defaults when it ships none) with few
-episodes.
+unchanged. Tiny runs use the smallest config the game ships (smoke, tiny, then quick; its
+defaults when it ships none) with few episodes.
 """
 
 from __future__ import annotations
@@ -29,9 +29,16 @@ TINY = ["train.episodes=12", "train.runs=2"]
 PINNED_QUICK = {"hallway": 47 / 48, "stag_hunt": 26 / 30, "room": 30 / 55}
 
 
+#: the configs tiny runs start from, smallest first (the built-ins ship smoke, merge tiny)
+SMALLEST_FIRST = ("smoke", "tiny", "quick")
+
+
+def _smallest_scale(game) -> str | None:
+    return next((s for s in SMALLEST_FIRST if shipped_config(game, s) is not None), None)
+
+
 def _tiny(game):
-    scale = "quick" if shipped_config(game, "quick") is not None else None
-    return load_game_experiment(game, scale, TINY)
+    return load_game_experiment(game, _smallest_scale(game), TINY)
 
 
 def _genes(game, exp):
@@ -72,7 +79,8 @@ def test_a_run_depends_only_on_its_genes_and_seed(game):
 @pytest.mark.parametrize("game", GAMES, ids=IDS)
 def test_the_cli_trains_evaluates_reports_and_renders_a_tiny_run(game, tmp_path):
     out = tmp_path / "run"
-    scale = ["--config", "quick"] if shipped_config(game, "quick") is not None else []
+    smallest = _smallest_scale(game)
+    scale = ["--config", smallest] if smallest is not None else []
     tiny = [arg for pair in (("--set", s) for s in TINY) for arg in pair]
     done = run_cli("train", game.name, *scale, *tiny, "--seed", "3", "--out", str(out))
     assert done.returncode == 0, done.stderr

@@ -197,6 +197,7 @@ def panels(
                 subtitle=subtitle,
                 framing=style.framing,
                 tags_show_state=style.tags_show_state,
+                show_contacts=style.show_contacts,
             )
         )
     return out

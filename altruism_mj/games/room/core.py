@@ -279,20 +279,8 @@ class RoomBatch(PlanarLockstep):
     # dynamics --------------------------------------------------------------------------------
     def reset(self, ids: np.ndarray, starts: np.ndarray) -> None:
         """Put environments ``ids`` at rest at ``starts`` (len(ids), 5, 2), all in the room."""
-        ids = np.asarray(ids, dtype=np.int64)
-        if not len(ids):
-            return
-        starts = np.asarray(starts, dtype=np.float64).reshape(len(ids), N_ROBOTS, 2)
-        self.sim.reset(ids)
-        self.sim.ctrl[ids] = 0.0
-        self.sim.qvel[ids] = 0.0
-        self.driver.set_pose(ids, starts, np.full(starts.shape[:2], np.pi / 2))  # facing north
+        ids = reset_in_room(self, ids, starts)
         self.command_speed[ids] = 0.0
-        self.sim.forward(ids)
-        self.steps[ids] = 0
-        self.in_room[ids] = True
-        self.exit_rank[ids] = -1
-        self.exit_time[ids] = np.nan
         self.crash_step[ids] = -1
 
     def sample_starts(self, rng: np.random.Generator, n: int) -> np.ndarray:
@@ -303,15 +291,7 @@ class RoomBatch(PlanarLockstep):
         """
         cfg = self.config
         lo, hi = cfg.start_margin, ROOM - cfg.start_margin
-        starts = rng.uniform(lo, hi, size=(n, N_ROBOTS, 2))
-        while True:
-            bad = np.linalg.norm(starts - DOOR, axis=-1) < cfg.start_door_distance
-            gap = np.linalg.norm(starts[:, :, None] - starts[:, None], axis=-1)
-            close = (gap < cfg.start_gap) & np.tril(np.ones((N_ROBOTS, N_ROBOTS), bool), -1)
-            bad |= close.any(axis=2)
-            if not bad.any():
-                return starts
-            starts[bad] = rng.uniform(lo, hi, size=(int(bad.sum()), 2))
+        return spread_starts(rng, n, lo, hi, cfg.start_gap, cfg.start_door_distance)
 
     def _park(self, env: np.ndarray, robot: np.ndarray, spots: np.ndarray) -> None:
         """Move robots (env[k], robot[k]) to their parking spots, at rest, commands off."""
@@ -416,12 +396,7 @@ class RoomBatch(PlanarLockstep):
                     self.sim.batch.step(whole, nstep=1)
                     self._judge(near_ids, xy_prev, k, 1)
                     xy_prev = self.agent_xy(near_ids)
-        new_exit = (self.exit_rank == N_ROBOTS) & (before < 0)
-        if new_exit.any():
-            count = (before >= 0).sum(axis=1, keepdims=True)
-            key = np.where(new_exit, self.exit_time, np.inf)
-            order = np.argsort(np.argsort(key, axis=1, kind="stable"), axis=1, kind="stable")
-            self.exit_rank = np.where(new_exit, count + order, self.exit_rank)
+        self.exit_rank, new_exit = rank_exits(self.exit_rank, before, self.exit_time)
         return new_exit
 
     def step(self, action: PlanarAction, ids: np.ndarray | None = None) -> RoomStep:
@@ -481,6 +456,69 @@ class RoomBatch(PlanarLockstep):
     def outcome(self) -> dict[str, np.ndarray]:
         """End-of-game facts: exit ranks (-1: none) and crash steps (physics step, -1: none)."""
         return {"exit_rank": self.exit_rank.copy(), "crash_step": self.crash_step.copy()}
+
+
+def reset_in_room(core: PlanarLockstep, ids: np.ndarray, starts: np.ndarray) -> np.ndarray:
+    """Reset ``core``'s environments ``ids`` to rest at ``starts`` (len(ids), 5, 2), facing
+    north, every robot in the room and none exited; returns ``ids`` as an index array.
+
+    ``core`` has the room's ``in_room``, ``exit_rank`` and ``exit_time`` arrays (the room and
+    the contact room share this reset; each resets its own other state after it).
+    """
+    ids = np.asarray(ids, dtype=np.int64)
+    if not len(ids):
+        return ids
+    starts = np.asarray(starts, dtype=np.float64).reshape(len(ids), N_ROBOTS, 2)
+    core.sim.reset(ids)
+    core.sim.ctrl[ids] = 0.0
+    core.sim.qvel[ids] = 0.0
+    core.driver.set_pose(ids, starts, np.full(starts.shape[:2], np.pi / 2))  # facing north
+    core.sim.forward(ids)
+    core.steps[ids] = 0
+    core.in_room[ids] = True  # type: ignore[attr-defined]
+    core.exit_rank[ids] = -1  # type: ignore[attr-defined]
+    core.exit_time[ids] = np.nan  # type: ignore[attr-defined]
+    return ids
+
+
+def spread_starts(
+    rng: np.random.Generator,
+    n: int,
+    lo: float | np.ndarray,
+    hi: float | np.ndarray,
+    gap: float,
+    door_distance: float = 0.0,
+) -> np.ndarray:
+    """(n, 5, 2) uniform starts in [lo, hi) (per axis when arrays of 2), at least
+    ``door_distance`` from the door and ``gap`` from each other.
+
+    Rejection rounds over the whole batch (never a loop over environments): a robot too close
+    to the door, or to a lower-numbered robot, is redrawn.
+    """
+    starts = rng.uniform(lo, hi, size=(n, N_ROBOTS, 2))
+    while True:
+        bad = np.linalg.norm(starts - DOOR, axis=-1) < door_distance
+        distance = np.linalg.norm(starts[:, :, None] - starts[:, None], axis=-1)
+        close = (distance < gap) & np.tril(np.ones((N_ROBOTS, N_ROBOTS), bool), -1)
+        bad |= close.any(axis=2)
+        if not bad.any():
+            return starts
+        starts[bad] = rng.uniform(lo, hi, size=(int(bad.sum()), 2))
+
+
+def rank_exits(
+    exit_rank: np.ndarray, before: np.ndarray, exit_time: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Ranks (n, 5) with this step's exits (marked ``N_ROBOTS`` where ``before`` had -1)
+    ranked after the earlier ones by exit time (exact ties: the lower robot index first), and
+    the (n, 5) mask of this step's exits."""
+    new_exit = (exit_rank == N_ROBOTS) & (before < 0)
+    if new_exit.any():
+        count = (before >= 0).sum(axis=1, keepdims=True)
+        key = np.where(new_exit, exit_time, np.inf)
+        order = np.argsort(np.argsort(key, axis=1, kind="stable"), axis=1, kind="stable")
+        exit_rank = np.where(new_exit, count + order, exit_rank)
+    return exit_rank, new_exit
 
 
 def signed_distances(xy: np.ndarray, in_room: np.ndarray, absent: float) -> np.ndarray:

@@ -209,19 +209,40 @@ def _step(env: RoomBatch, heading: np.ndarray, go: np.ndarray, ids: np.ndarray) 
 def task(exp: RoomExperiment) -> HierarchicalTask:
     """The room's part of the hierarchical trainer: one HLP per run shared by the five robots,
     the robots still in the room decide, and rewards (decision costs) are paid every step."""
-    return HierarchicalTask(
+    return shared_hlp_task(
         exp,
         RoomBatch,
         make_grid(exp),
         low_level_policies(exp),
+        heading=lambda llps, env, go: llps.heading(np.full(go.shape, GO_LLP), env.agent_xy()),
+    )
+
+
+def shared_hlp_task(
+    exp: HierarchicalExperiment,
+    core: Callable[..., RoomBatch],
+    grid: FuzzyGrid,
+    llps: LowLevelPolicies,
+    heading: Callable[[LowLevelPolicies, RoomBatch, np.ndarray], np.ndarray],
+    step: Callable[..., RoomStep] = _step,
+) -> HierarchicalTask:
+    """The room's HLP layout on a room-like ``core`` (``in_room``, 5 signed distances, stop/go
+    actions): one HLP per run shared by the five robots, the robots still in the room decide,
+    rewards are paid every step; ``heading(llps, env, go)`` is the go path (the contact room
+    uses this with its own core and go path)."""
+    return HierarchicalTask(
+        exp,
+        core,
+        grid,
+        llps,
         slot_learner=np.zeros(N_ROBOTS, dtype=np.int64),
         gamma_genes=("gamma",),
         rewards_every_step=True,
         free=lambda env: env.in_room,
         observe=lambda env: env.observations().reshape(-1, 5),
         choose=lambda output: choose_go(output).reshape(-1, N_ROBOTS),
-        heading=lambda llps, env, go: llps.heading(np.full(go.shape, GO_LLP), env.agent_xy()),
-        step=_step,
+        heading=heading,
+        step=step,
         sequential=exp.learner.hlp_update == "sequential",
     )
 
@@ -256,14 +277,26 @@ def greedy_policy(exp: RoomExperiment, actor: np.ndarray, trace: list | None = N
     outputs (n_envs, 5) in force at each control step are appended to it.
     """
     spec = task(exp)
-    hlp, llps = hierarchical_trainer.GreedyHLP(spec, actor, trace), spec.llps
-    decision_steps = exp.game.decision_steps
+    llps = spec.llps
     which = np.full((actor.shape[0], N_ROBOTS), GO_LLP)
+    return shared_greedy_policy(spec, actor, lambda xy: llps.heading(which, xy), trace)
+
+
+def shared_greedy_policy(
+    spec: HierarchicalTask,
+    actor: np.ndarray,
+    steer: Callable[[np.ndarray], np.ndarray],
+    trace: list | None = None,
+) -> Policy:
+    """The noise-free stop/go ``policy(env)`` of the shared HLP ``actor`` on a room-like core
+    (see :func:`shared_hlp_task`), going along ``steer(xy) -> heading``."""
+    hlp = hierarchical_trainer.GreedyHLP(spec, actor, trace)
+    decision_steps = spec.exp.game.decision_steps
 
     def policy(env: RoomBatch) -> PlanarAction:
         deciding = (env.steps % decision_steps == 0)[:, None] & env.in_room
         out = hlp(env.observations().reshape(-1, 5), deciding.ravel())
-        return PlanarAction(llps.heading(which, env.agent_xy()), choose_go(out))
+        return PlanarAction(steer(env.agent_xy()), choose_go(out))
 
     return policy
 
