@@ -47,6 +47,9 @@ def test_bench_runs_and_writes_every_field(tmp_path):
         assert game in result.stdout
     assert report["games"]["room"]["substeps"] == 10  # the room's physics: 0.02 s, 0.2 s
     assert "train/limit" in result.stdout
+    compiled = report["compile"]  # the kernels' first call, cold and warm cache
+    assert compiled["cold"]["seconds"] > 0 and compiled["warm"]["seconds"] > 0
+    assert "kernels' first call" in result.stdout
 
 
 def test_every_builtin_game_declares_its_bench_parts():
@@ -105,7 +108,7 @@ def outside_game():
 def test_a_game_registered_from_outside_is_benched(outside_game):
     from training import bench
 
-    report = bench.run_bench([outside_game], None, 0.1, 1, say=lambda s: None)
+    report = bench.run_bench([outside_game], None, 0.1, 1, say=lambda s: None, compile_time=False)
     row = report["games"][outside_game]
     assert np.isfinite(row["train_steps_per_s"]) and row["train_steps_per_s"] > 0
     assert row["batch"] == 4  # the experiment's default ga.members_per_batch
@@ -133,7 +136,7 @@ def test_an_experiment_that_cannot_reach_a_worker_is_reported_not_skipped(outsid
         pass
 
     games.register(replace(games.get_game(COPY), experiment=LocalExperiment))
-    report = bench.run_bench([outside_game], None, 0.1, 1, say=lambda s: None)
+    report = bench.run_bench([outside_game], None, 0.1, 1, say=lambda s: None, compile_time=False)
     row = report["games"][outside_game]
     assert row["train_steps_per_s"] is None and row["paper_ga_cpu_hours"] is None
     assert "does not pickle" in row["missing"]["training"]
@@ -151,7 +154,7 @@ def test_a_game_a_worker_cannot_find_is_reported_not_skipped(outside_game):
         return hallway.train(*args, **kwargs)
 
     games.register(replace(games.get_game(COPY), train=train))
-    report = bench.run_bench([outside_game], None, 0.1, 1, say=lambda s: None)
+    report = bench.run_bench([outside_game], None, 0.1, 1, say=lambda s: None, compile_time=False)
     row = report["games"][outside_game]
     assert row["train_steps_per_s"] is None
     assert f"cannot find game '{COPY}'" in row["missing"]["training"]

@@ -9,6 +9,7 @@ import signal
 import subprocess
 import sys
 import time
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -19,7 +20,7 @@ from altruism_mj.errors import ConfigError
 from training.config import load_experiment
 from training.games.hallway.learning import GENES, HallwayExperiment
 from training.run.folder import read_jsonl
-from training.study.executors import SerialExecutor, TaskFailed, make_executor
+from training.study.executors import SerialExecutor, TaskFailed, batches, make_executor
 from training.study.tune import run_tune
 
 REPO = Path(__file__).resolve().parents[1]
@@ -98,6 +99,27 @@ def test_process_executor_gives_the_same_history(
 ) -> None:
     with make_executor("process", workers=2) as executor:
         run_tune("hallway", tiny[1], 5, tmp_path / "run", executor, progress=False)
+    assert _records(tmp_path / "run") == _records(serial_run)
+
+
+def test_batches_fill_the_workers_within_the_memory_bound() -> None:
+    sizes = lambda *args: [len(r) for r in batches(*args)]  # noqa: E731
+    assert sizes(8, 2, 4) == [4, 4] and sizes(8, 2, 100) == [4, 4]
+    assert sizes(20, 64, 10) == [1] * 20  # a paper GA on 64 cores: every member its own batch
+    assert sizes(50, 2, 5) == [5] * 10  # the bound wins
+    assert sizes(7, 2, 100) == [4, 3] and sizes(0, 2, 4) == []
+    assert [r.start for r in batches(12, 5, 3)] == [0, 3, 6, 8, 10]
+
+
+def test_the_batch_cut_changes_no_history(
+    serial_run: Path, tiny: tuple[Path, Any], tmp_path: Path
+) -> None:
+    """The whole population in one batch (bound 4, one worker) against the serial run's two
+    batches of 2: a member's result never depends on its batch-mates."""
+    exp = tiny[1]
+    whole = replace(exp, ga=replace(exp.ga, members_per_batch=exp.ga.population))
+    with make_executor("serial") as executor:
+        run_tune("hallway", whole, 5, tmp_path / "run", executor, progress=False)
     assert _records(tmp_path / "run") == _records(serial_run)
 
 

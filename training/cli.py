@@ -249,6 +249,20 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--json", default=None, metavar="FILE", help="also write the report as JSON")
     p.add_argument(
+        "--kernels",
+        nargs="+",
+        default=None,
+        choices=("numba", "numpy"),
+        help="learner kernel backends to time the training with, in turn (default: the config's;"
+        " 'numba numpy' times both in this run); the first one feeds the ratios",
+    )
+    p.add_argument(
+        "--no-compile-time",
+        dest="compile_time",
+        action="store_false",
+        help="skip timing the kernels' first call on a cold and a warm cache (about 10 s)",
+    )
+    p.add_argument(
         "--config",
         action="append",
         default=[],

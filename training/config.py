@@ -58,7 +58,12 @@ class GAConfig:
     seed_members: tuple[dict[str, float], ...] = setting(
         (), "explicit members in the initial population"
     )
-    members_per_batch: int = setting(4, "members trained together in one batched training", lo=1)
+    members_per_batch: int = setting(
+        4,
+        "at most this many members in one batched training (a memory bound): an iteration runs"
+        " one batch per worker, more only where a batch would exceed this",
+        lo=1,
+    )
     genes: dict[str, tuple[float, float]] = setting({}, "gene name -> [lo, hi] range")
 
 

@@ -12,10 +12,12 @@ from __future__ import annotations
 import argparse
 import sys
 from collections.abc import Callable
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
 from altruism_mj.errors import ConfigError
+from training.bench.compile import compile_times
 from training.bench.game import (
     NAIVE_PACKAGE,
     BenchGame,
@@ -45,6 +47,13 @@ from training.bench.workers import (
 Say = Callable[[str], None]
 
 
+def with_kernels(exp: Any, kernels: str | None) -> Any:
+    """``exp`` with ``learner.kernels`` set (unchanged when None or the learner has none)."""
+    if kernels is None or not hasattr(exp.learner, "kernels"):
+        return exp
+    return replace(exp, learner=replace(exp.learner, kernels=kernels))
+
+
 def bench_one(
     game: BenchGame,
     quick_config: str | None,
@@ -53,9 +62,11 @@ def bench_one(
     seconds: float,
     workers: int,
     say: Say = print,
+    kernels: list[str] | None = None,
 ) -> dict[str, Any]:
     """One game's row: limit, training, naive, ratios and projection; ``missing`` says why
-    a part is None."""
+    a part is None. With ``kernels``, the training is timed with each backend in turn; the
+    first one is the row's training (its ratios and projection)."""
     name, missing = game.name, {}
     exp, quick_path = read_experiment(game, "quick", quick_config)
     if exp is None:
@@ -63,6 +74,10 @@ def bench_one(
         missing["config"] = (
             f"no {shipped_config(name, 'quick')}: benched at {type(exp).__name__}'s defaults"
         )
+    backends: list[str | None] = [getattr(exp.learner, "kernels", None)]
+    if kernels:
+        backends = list(kernels)
+    exp = with_kernels(exp, backends[0])
     batch = batch or exp.ga.members_per_batch
     limit = None
     if game.scene is None:
@@ -70,14 +85,20 @@ def bench_one(
     else:
         say(f"{name}: physics limit ({workers} threads) ...")
         limit = physics_limit(game.scene(exp.game), seconds, workers)
-    trained = None
+    trained: dict[str, Any] | None = None
+    by_kernels: dict[str, list[float]] = {}  # every timing of each backend, in run order
     why = unsendable(exp)
     if why is not None:
         missing["training"] = f"training not measured: its experiment does not pickle ({why})"
     else:
-        say(f"{name}: training, batch {batch} on {workers} process(es) ...")
         try:
-            trained = training_throughput(game.learning, exp, batch, seconds, workers)
+            for backend in backends:
+                say(f"{name}: training ({backend}), batch {batch} on {workers} process(es) ...")
+                timed = training_throughput(
+                    game.learning, with_kernels(exp, backend), batch, seconds, workers
+                )
+                trained = trained or timed
+                by_kernels.setdefault(str(backend), []).append(timed["steps_per_s"])
         except GameUnreachable as exc:
             missing["training"] = f"training not measured: {exc}"
     naive = None
@@ -97,6 +118,8 @@ def bench_one(
         "limit_by_method": limit["by_method"] if limit else None,
         "train_steps_per_s": trained["steps_per_s"] if trained else None,
         "train_steps_per_s_per_worker": trained["per_worker"] if trained else None,
+        "train_kernels": backends[0],
+        "train_steps_per_s_by_kernels": by_kernels if trained else None,
         "train_episodes_per_run": trained["episodes_per_run"] if trained else None,
         "train_mean_episode_seconds": trained["episode_seconds"] if trained else None,
         "naive_steps_per_s": naive["steps_per_s"] if naive else None,
@@ -106,6 +129,7 @@ def bench_one(
     row.update(NO_PROJECTION)
     if trained is not None:
         paper, paper_path = read_experiment(game, "paper", paper_config)
+        paper = with_kernels(paper, backends[0]) if paper is not None else None
         if paper is None:
             missing["paper"] = f"no {shipped_config(name, 'paper')}: no paper-scale projection"
             say(f"{name}: no paper config; no projection")
@@ -126,8 +150,12 @@ def run_bench(
     configs: dict[str, str] | None = None,
     paper_configs: dict[str, str] | None = None,
     say: Say = print,
+    kernels: list[str] | None = None,
+    compile_time: bool = True,
 ) -> dict[str, Any]:
-    """Bench ``games`` (default: every registered game) and return the report."""
+    """Bench ``games`` (default: every registered game) and return the report, with the
+    kernels' first-call compile time (cold and warm cache; about 10 s to measure) unless
+    ``compile_time`` is off."""
     from training.games import game_names
 
     known = game_names()
@@ -145,6 +173,10 @@ def run_bench(
         "games": {},
         "skipped": {},  # kept for readers of older reports: every game is benched now
     }
+    report["compile"] = None
+    if compile_time:
+        say("compile time of the kernels (cold cache, then warm) ...")
+        report["compile"] = compile_times()
     for name in names:
         report["games"][name] = bench_one(
             bench_game(name),
@@ -154,6 +186,7 @@ def run_bench(
             seconds,
             workers,
             say,
+            kernels,
         )
     machine["load_average_after"] = load_average()
     return report
@@ -184,6 +217,8 @@ def bench_command(args: argparse.Namespace) -> int:
         _paths(args.config, "--config"),
         _paths(args.paper_config, "--paper-config"),
         say=lambda s: print(s, file=sys.stderr, flush=True),
+        kernels=getattr(args, "kernels", None),
+        compile_time=getattr(args, "compile_time", True),
     )
     print(format_table(report))
     if args.json:

@@ -6,7 +6,6 @@ Pure arithmetic and formatting over measured numbers (the measuring is in
 
 from __future__ import annotations
 
-import math
 import os
 import platform
 import sys
@@ -66,7 +65,10 @@ def ga_steps(exp: Any, episode_seconds: float) -> dict[str, Any]:
         * exp.train.episodes
         * exp.game.max_episode_seconds
         / exp.game.timestep,
-        "parallel_tasks": math.ceil(ga.population / ga.members_per_batch),
+        # batches of the measured size (members_per_batch) in an iteration: the wall time at
+        # the measured throughput. With more workers than that, tune cuts smaller batches
+        # (training.study.executors.batches), which use more cores at a lower rate per core
+        "parallel_tasks": -(-ga.population // ga.members_per_batch),
         "population": ga.population,
         "iterations": ga.iterations,
         "episodes": exp.train.episodes,
@@ -164,6 +166,7 @@ def format_table(report: dict[str, Any]) -> str:
             f"{'-' if cpu_h is None else f'{cpu_h:,.0f}':>14} "
             f"{'-' if wall is None else f'{wall:,.1f} h':>14}"
         )
+    lines.extend(_kernel_lines(report))
     for name, g in report["games"].items():
         if g.get("ratio_naive_bound") is not None:
             lines.append(
@@ -176,3 +179,28 @@ def format_table(report: dict[str, Any]) -> str:
     for name, why in report.get("skipped", {}).items():
         lines.append(f"{name:10} skipped: {why}")
     return "\n".join(lines)
+
+
+def _kernel_lines(report: dict[str, Any]) -> list[str]:
+    """The kernels' compile cost, and each game's training by kernel backend when several
+    were timed (every timing, in run order, with its training / limit)."""
+    lines = []
+    compiled = report.get("compile")
+    if compiled:
+        cold, warm = compiled["cold"], compiled["warm"]
+        lines.append(
+            f"kernels' first call in a fresh process: {cold['seconds']:.1f} s on an empty cache"
+            f" (compiling), {warm['seconds']:.1f} s on a warm one (of which"
+            f" {warm['import_seconds']:.1f} s importing); cache: {compiled['cache_dir']}"
+        )
+    for name, g in report["games"].items():
+        timings = g.get("train_steps_per_s_by_kernels") or {}
+        if len(timings) < 2:
+            continue
+        limit = g.get("limit_steps_per_s")
+        parts = []
+        for backend, rates in timings.items():
+            shown = ", ".join(_si(r) + ("" if not limit else f" ({r / limit:.2f})") for r in rates)
+            parts.append(f"{backend} {shown}")
+        lines.append(f"{name}: training by kernels (training / limit): {'; '.join(parts)}")
+    return lines

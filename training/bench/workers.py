@@ -32,12 +32,25 @@ class TrainSample:
     episode_seconds: float  # mean simulated length of the episodes it played, s
 
 
+#: (game, kernel backend) pairs this process has already run a warm-up training of
+_WARMED: set[tuple[str, Any]] = set()
+
+
 def prepare(learning: GameLearning, exp: Any) -> None:
     """Train (or load) what the trainer caches once per layout, as the GA reuses it: the
-    hierarchical games' low-level policies (``low_level_policies(exp)`` next to the trainer)."""
+    hierarchical games' low-level policies (``low_level_policies(exp)`` next to the trainer);
+    then, once per process, a one-episode training of one run, so that the kernels' first
+    call (loading or compiling them, about 1 s; the bench reports it apart) is not timed as
+    training. A GA worker pays it once per tune, not once per batch."""
     llps = getattr(import_module(learning.train.__module__), "low_level_policies", None)
     if llps is not None:
         llps(exp)
+    key = (learning.name, getattr(getattr(exp, "learner", None), "kernels", None))
+    if key not in _WARMED:
+        _WARMED.add(key)
+        warm = replace(exp, train=replace(exp.train, episodes=1, threads=1))
+        genes = {g: float(getattr(exp.hyper, g)) for g in learning.genes}
+        learning.train(warm, [genes], np.random.SeedSequence(0).spawn(1))
 
 
 def train_sample(

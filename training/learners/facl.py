@@ -9,6 +9,10 @@ Speed: a training calls these once per control step, on small arrays, so the cos
 number of numpy calls. The actor and critic are the two halves of one ``(2, n_learners,
 n_rules)`` table, so :meth:`FACL.act` reads both at the rules that fired in one gather and
 :meth:`FACL.learn` writes both back in one scatter. :meth:`FACL.update` is the plain form.
+
+With ``kernels="numba"`` the fused calls a trainer makes every control step
+(:meth:`FACL.fire_value`, :meth:`FACL.act_explore`, :meth:`FACL.learn`) are one compiled kernel
+each (:mod:`training.learners.kernels`), bit-identical to the numpy calls they replace.
 """
 
 from __future__ import annotations
@@ -17,6 +21,7 @@ import math
 
 import numpy as np
 
+from altruism_mj.kernels import check_backend
 from training.learners.fuzzy import FuzzyGrid
 
 
@@ -55,8 +60,14 @@ class FACL:
         beta: float,
         output_limits: tuple[float, float],
         clip_exploration: bool = True,
+        kernels: str = "numpy",
     ):
         self.grid = grid
+        self.kernels = check_backend(kernels)
+        if kernels == "numba":  # imported on first use: numba's import costs about 0.3 s
+            from training.learners import kernels as compiled
+
+            self._kernels = compiled
         self.clip_exploration = clip_exploration
         self.n_learners = n_learners
         self.gamma = np.broadcast_to(np.asarray(gamma, dtype=np.float64), (n_learners,)).copy()
@@ -71,6 +82,65 @@ class FACL:
         self.actor, self.critic = self._views
         self._row_offset = (np.arange(n_learners) * grid.n_rules)[:, None]
         self._table_offset = np.array([0, n_learners * grid.n_rules])[:, None, None]
+        self._corner_offsets = grid.corner_offsets(self._row_offset)
+        self._learners = np.arange(n_learners)
+        self._no_mask = np.ones(n_learners, dtype=bool)
+
+    def _compiled(self) -> bool:
+        """Whether the kernels run: chosen, and both tables still the views they write."""
+        return (
+            self.kernels == "numba"
+            and self.actor is self._views[0]
+            and self.critic is self._views[1]
+        )
+
+    def fire_value(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Fire ``x`` (n_learners, n_inputs), one row per learner: the flat indices into the
+        weight tables, the strengths (n_learners, 2^n) and the critic's V(s) (n_learners,)."""
+        if not self._compiled():
+            flat, strength = self.grid.fire(x, self._corner_offsets)
+            return flat, strength, self.value(flat, strength)
+        n = self.grid.n_fired
+        flat = np.empty((self.n_learners, n), dtype=np.int64)
+        strength = np.empty((self.n_learners, n))
+        value = np.empty(self.n_learners)
+        self._kernels.fire_read(
+            np.asarray(x, dtype=np.float64),
+            *self.grid.kernel_args,
+            self._learners,
+            self.grid.n_rules,
+            self._views[1].reshape(-1),
+            flat,
+            strength,
+            value,
+        )
+        return flat, strength, value
+
+    def act_explore(
+        self, flat: np.ndarray, strength: np.ndarray, standard_normal: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray | None]:
+        """:meth:`act`, :meth:`explore` and :meth:`exploration` in one: the action taken u',
+        V(s), the exploration term and the weights read (for :meth:`learn`)."""
+        if not self._compiled():
+            u, value, weights = self.act(flat, strength)
+            taken = self.explore(u, standard_normal)
+            return taken, value, self.exploration(u, taken, standard_normal), weights
+        value, taken, exploration = np.empty((3, self.n_learners))
+        lo, hi = self.output_limits
+        self._kernels.act_explore(
+            self._tables.reshape(2, -1),
+            flat,
+            strength,
+            self.sigma,
+            standard_normal,
+            float(lo),
+            float(hi),
+            self.clip_exploration,
+            value,
+            taken,
+            exploration,
+        )
+        return taken, value, exploration, None
 
     def flat_index(self, index: np.ndarray) -> np.ndarray:
         """(n_learners, 2^n) rule indices -> indices into the flattened weight tables."""
@@ -137,8 +207,27 @@ class FACL:
         """:meth:`update` for a transition whose ``value`` and ``weights`` came from :meth:`act`.
 
         No update may run between that ``act`` and this call (the weights read must still be
-        the current ones). The arithmetic is that of :meth:`update`; returns delta.
+        the current ones). The arithmetic is that of :meth:`update`; returns delta. The kernel
+        re-reads the weights (unchanged since ``act``), so ``weights`` may then be None.
         """
+        if self._compiled():
+            delta = np.empty(self.n_learners)
+            self._kernels.learn(
+                self._tables.reshape(2, -1),
+                flat,
+                strength,
+                value,
+                reward,
+                self.gamma,
+                value_next,
+                exploration,
+                self.alpha,
+                self.beta,
+                self._no_mask if learning is None else learning,
+                learning is not None,
+                delta,
+            )
+            return delta
         if weights is None:
             return self.update(flat, strength, reward, value_next, exploration, learning)
         delta = reward + self.gamma * value_next - value

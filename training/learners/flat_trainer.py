@@ -12,9 +12,11 @@ starts from its own stream, so its result depends only on its genes and seed, ne
 other runs share the batch. Every flat game's genes are one discount per agent
 (``gamma_genes``), ``w`` (the core's self-interest weight) and ``sigma`` (the noise std).
 
-Speed: a control step of every run is one pass of the loop below, a few dozen numpy calls on
-(runs, agents) arrays, whatever R is; nothing loops over runs, agents or rules in it. See the
-comments there for what keeps it short.
+Speed: a control step of every run is one pass of the loop below, whatever R is; nothing loops
+in Python over runs, agents or rules in it. The learner's part is three calls (fire and V(s'),
+act and explore, learn), each one compiled kernel with ``learner.kernels = "numba"`` or a few
+numpy calls with ``"numpy"`` (the reference); the core's step is the rest. See the comments
+there for what keeps it short.
 """
 
 from __future__ import annotations
@@ -126,6 +128,8 @@ def train_flat(
     env = task.core(runs, exp.game, nthread=exp.train.threads)
     env.w = g["w"].copy()
     learner = exp.learner
+    if hasattr(env, "kernels"):  # a core with compiled rules follows the learner's choice
+        env.kernels = learner.kernels
     facl = FACL(
         grid,
         agents * runs,
@@ -139,6 +143,7 @@ def train_flat(
         beta=learner.beta,
         output_limits=task.output_limits,
         clip_exploration=learner.clip_exploration,
+        kernels=learner.kernels,
     )
     n_inputs = grid.n_inputs
     observe = task.observe or (lambda env: env.observations().reshape(-1, n_inputs))
@@ -157,10 +162,8 @@ def train_flat(
     all_runs = np.arange(runs)
     substeps = env.sim.substeps
     env.reset(all_runs, starts[:, 0])
-    # the corner offsets of the fire already point into the FACL's flat tables, so firing and
-    # indexing are one call (FuzzyGrid.fire)
-    offsets = grid.corner_offsets(facl.flat_index(np.zeros((agents * runs, 1), dtype=np.int64)))
-    flat, strength = grid.fire(observe(env), offsets)
+    # firing, indexing into the FACL's flat tables and reading V(s) are one call (FACL.fire_value)
+    flat, strength, _ = facl.fire_value(observe(env))
     env_steps = 0
     control_step = 0
 
@@ -183,16 +186,14 @@ def train_flat(
             noise_pos = 0
         if finished is not None:  # learns from this step: its run trains, it has not finished
             learning = (~finished(env) & active[:, None]).reshape(-1)
-        u, value, weights = facl.act(flat, strength)
         drawn = noise[noise_pos]
         noise_pos += 1
-        u_taken = facl.explore(u, drawn)
+        u_taken, value, exploration, weights = facl.act_explore(flat, strength, drawn)
         check_finite(u_taken, control_step, describe, "action")  # before MuJoCo sees it
         action = u_taken.reshape(runs, agents)
         step = env.step(action if shape_action is None else shape_action(action), ids)
         env_steps += n_active * substeps
-        flat_next, strength_next = grid.fire(observe(env), offsets)
-        value_next = facl.value(flat_next, strength_next)
+        flat_next, strength_next, value_next = facl.fire_value(observe(env))
         done = step.terminated | step.truncated
         any_done = np.count_nonzero(done) > 0
         if finished is not None:  # V(s') = 0 for terminal transitions, the own finish included
@@ -207,7 +208,7 @@ def train_flat(
             weights,
             step.reward.reshape(-1),
             value_next,
-            facl.exploration(u, u_taken, drawn),
+            exploration,
             learning,
         )
         check_finite(delta, control_step, describe, "TD error")

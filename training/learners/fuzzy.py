@@ -39,6 +39,8 @@ class FuzzyGrid:
         # strength of corner c is the product over inputs i of column i + n * bit_i(c) of
         # [1 - upper_weight, upper_weight]; laid out (n_inputs, 2^n) for the product below
         self._columns = np.ascontiguousarray((np.arange(n_inputs) + n_inputs * self._bits).T)
+        #: the grid as the compiled kernels take it (training.learners.kernels.fire)
+        self.kernel_args = (self.lo, self.hi, self._scale, self._top, self.strides, self._offsets)
 
     def fire(
         self, x: np.ndarray, offsets: np.ndarray | None = None

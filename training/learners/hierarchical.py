@@ -59,6 +59,7 @@ class SlotFACL:
         beta: float,
         output_limits: tuple[float, float],
         clip_exploration: bool = True,
+        kernels: str = "numpy",
     ):
         self.core = FACL(
             grid,
@@ -69,9 +70,13 @@ class SlotFACL:
             beta=beta,
             output_limits=output_limits,
             clip_exploration=clip_exploration,
+            kernels=kernels,
         )
         self.grid = grid
         self.n_rules = grid.n_rules
+        #: the compiled kernels run (training.learners.kernels); each method below names its
+        #: numpy reference, which runs otherwise
+        self.compiled = kernels == "numba"
 
     @property
     def actor(self) -> np.ndarray:
@@ -83,6 +88,14 @@ class SlotFACL:
 
     def fire(self, x: np.ndarray, learner: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Flat indices into the weight tables and strengths, (n_slots, 2^n) each."""
+        if self.compiled:
+            learner = np.asarray(learner, dtype=np.int64)
+            index = np.empty((len(learner), self.grid.n_fired), dtype=np.int64)
+            strength = np.empty((len(learner), self.grid.n_fired))
+            args = self.grid.kernel_args
+            x = np.asarray(x, dtype=np.float64)
+            self.core._kernels.fire(x, *args, learner, self.n_rules, index, strength)
+            return index, strength
         index, strength = self.grid.fire(x)
         return index + (np.asarray(learner) * self.n_rules)[:, None], strength
 
@@ -90,11 +103,26 @@ class SlotFACL:
     # and FACL.clip are the same arithmetic as .sum and np.clip without their Python wrappers.
     def output(self, flat: np.ndarray, strength: np.ndarray) -> np.ndarray:
         """Greedy output of each slot, clipped to the output limits."""
+        if self.compiled:
+            return self._read(self.core.actor, flat, strength, clip=True)
         u = np.add.reduce(self.core.actor.ravel().take(flat) * strength, axis=1)
         return self.core.clip(u)
 
     def value(self, flat: np.ndarray, strength: np.ndarray) -> np.ndarray:
+        """V(s) of each slot."""
+        if self.compiled:
+            return self._read(self.core.critic, flat, strength, clip=False)
         return np.add.reduce(self.core.critic.ravel().take(flat) * strength, axis=1)
+
+    def _read(
+        self, table: np.ndarray, flat: np.ndarray, strength: np.ndarray, clip: bool
+    ) -> np.ndarray:
+        """The kernel of :meth:`output` (``clip``) and :meth:`value`."""
+        out = np.empty(len(flat))
+        lo, hi = self.core.output_limits
+        kernels = self.core._kernels
+        kernels.read(table.reshape(-1), flat, strength, float(lo), float(hi), clip, out)
+        return out
 
     def explore(self, u: np.ndarray, learner: np.ndarray, noise: np.ndarray) -> np.ndarray:
         """u' = u + sigma N(0, 1), clipped, with each slot's learner's sigma."""
@@ -108,6 +136,23 @@ class SlotFACL:
             return taken - u
         return self.core.sigma[learner] * noise
 
+    def explore_both(
+        self, u: np.ndarray, learner: np.ndarray, noise: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`explore` and :meth:`exploration` in one: u' and the exploration term."""
+        if not self.compiled:
+            taken = self.explore(u, learner, noise)
+            return taken, self.exploration(u, taken, learner, noise)
+        taken, explored = np.empty(len(u)), np.empty(len(u))
+        lo, hi = self.core.output_limits
+        core = self.core
+        learner = np.asarray(learner, dtype=np.int64)
+        clip = core.clip_exploration
+        core._kernels.explore(
+            u, core.sigma, learner, noise, float(lo), float(hi), clip, taken, explored
+        )
+        return taken, explored
+
     def update(
         self,
         flat: np.ndarray,
@@ -118,6 +163,23 @@ class SlotFACL:
         learner: np.ndarray,
     ) -> np.ndarray:
         """One TD step per slot (value_next already 0 where terminal); returns delta."""
+        if self.compiled:
+            core, delta = self.core, np.empty(len(flat))
+            core._kernels.slot_update(
+                core.actor.reshape(-1),
+                core.critic.reshape(-1),
+                flat,
+                strength,
+                np.asarray(reward, dtype=np.float64),
+                core.gamma,
+                np.asarray(learner, dtype=np.int64),
+                np.asarray(value_next, dtype=np.float64),
+                np.asarray(exploration, dtype=np.float64),
+                core.alpha,
+                core.beta,
+                delta,
+            )
+            return delta
         delta = reward + self.core.gamma[learner] * value_next - self.value(flat, strength)
         np.add.at(self.core.critic.ravel(), flat, (self.core.alpha * delta)[:, None] * strength)
         step = self.core.beta * delta * exploration
@@ -165,10 +227,22 @@ class LowLevelPolicies:
     actor: np.ndarray  # (n_llp, n_rules)
     centre: np.ndarray  # (n_llp,) heading of output 0, rad
     names: tuple[str, ...]
+    #: "numba": :meth:`heading` is one compiled kernel; "numpy": the reference below
+    kernels: str = "numpy"
 
     def heading(self, which: np.ndarray, xy: np.ndarray) -> np.ndarray:
         """Greedy heading of LLP ``which`` (...,) at positions ``xy`` (..., 2), rad."""
         shape = np.shape(which)
+        if self.kernels == "numba":
+            from training.learners import kernels  # on first use: numba's import is 0.3 s
+
+            rows = np.asarray(which, dtype=np.int64).reshape(-1)
+            out = np.empty(len(rows))
+            points = np.asarray(xy, dtype=np.float64).reshape(-1, 2)
+            actor = self.actor.reshape(-1)
+            args = (*self.grid.kernel_args, rows, self.grid.n_rules, actor, self.centre)
+            kernels.heading(points, *args, np.pi, out)
+            return out.reshape(shape)
         index, strength = self.grid.fire(xy.reshape(-1, 2))
         rows = np.asarray(which).reshape(-1)
         u = np.add.reduce(self.actor[rows[:, None], index] * strength, axis=1)
@@ -453,8 +527,7 @@ class HighLevelPolicy:
         if noise is None:
             taken, explored = u, np.zeros(len(slots))
         else:
-            taken = self.facl.explore(u, learner, noise[slots])
-            explored = self.facl.exploration(u, taken, learner, noise[slots])
+            taken, explored = self.facl.explore_both(u, learner, noise[slots])
         self._check(taken, slots, "HLP output")
         self.decisions += 1
         self.flat[slots], self.strength[slots] = flat, strength

@@ -184,7 +184,7 @@ def train_hierarchical(
     per_run = min(exp.learner.games_per_run, episodes)
     n_envs, agents, per = runs * per_run, task.agents, task.learners_per_run
     g = genes_arrays(genes, (*task.gamma_genes, "w", "sigma"))
-    llps = task.llps
+    llps = dataclasses.replace(task.llps, kernels=exp.learner.kernels)
     env = task.core(n_envs, exp.game, nthread=exp.train.threads)
     env.w = np.repeat(g["w"], per_run)
     limit = exp.learner.output_limit
@@ -201,6 +201,7 @@ def train_hierarchical(
         beta=exp.learner.beta,
         output_limits=(-limit, limit),
         clip_exploration=exp.learner.clip_exploration,
+        kernels=exp.learner.kernels,
     )
     run_of_env = np.repeat(np.arange(runs), per_run)
     order = np.tile(np.arange(agents), n_envs) if task.sequential else None

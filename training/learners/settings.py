@@ -2,7 +2,8 @@
 
 Each game's ``learner`` section (the hallway's and the merge's flat FACLs, the hierarchical
 games' HLPs) subclasses :class:`FACLSettings` and adds its own inputs and limits, so the
-learning rates, the time step the gamma genes are stated on and the exploration switch have one
+learning rates, the time step the gamma genes are stated on, the exploration switch and the
+kernel backend have one
 key, one default, one range and one text in every game. A game whose reference values differ
 (the room's rates) overrides the field in its subclass.
 """
@@ -32,4 +33,10 @@ class FACLSettings:
         True,
         "the actor update's exploration term is the clipped u' - u (true), or the noise drawn"
         " (false; the reference's procedure does not say; the output is clipped either way)",
+    )
+    kernels: str = setting(
+        "numba",
+        "how the learner's control-step work runs: 'numba' (compiled kernels) or 'numpy' (the"
+        " reference); both give the same results bit for bit",
+        choices=("numba", "numpy"),
     )

@@ -2,7 +2,8 @@
 
 An executor maps a module-level function over a list of argument tuples and returns the results
 in input order. Which executor runs the work never changes a result: every task carries its own
-seeds, and callers split work into chunks that do not depend on the worker count.
+seeds, and a run's result never depends on which runs share its batch, so callers may split work
+by the worker count (:func:`batches`: one lockstep batch per worker, as large as memory allows).
 
 A task that raises is retried (``retries`` times, default 2) and then fails the whole map with
 :class:`TaskFailed`, which names the task (callers pass ``describe`` to name members and seeds).
@@ -14,6 +15,7 @@ cluster checks the address, the token and every node's versions first
 
 from __future__ import annotations
 
+import itertools
 import multiprocessing
 import os
 import sys
@@ -33,6 +35,22 @@ Describe = Callable[[int, Task], str]
 EXECUTORS = ("serial", "process", "ray")
 DEFAULT_RETRIES = 2
 DEFAULT_LOST_RETRIES = 5
+
+
+def batches(n: int, workers: int, most: int) -> list[range]:
+    """Cut ``n`` runs, in order, into as few contiguous batches as keep ``workers`` busy.
+
+    That is ``workers`` batches (fewer when there are fewer runs), or more where a batch would
+    exceed ``most`` runs (a memory bound: ``ga.members_per_batch``); their sizes differ by at
+    most one. Bigger batches amortise a control step's fixed cost over more environments, and
+    since every run carries its own seeds, the cut changes no result.
+    """
+    if n <= 0:
+        return []
+    count = min(n, max(workers, -(-n // max(most, 1))))
+    size, extra = divmod(n, count)
+    edges = [k * size + min(k, extra) for k in range(count + 1)]
+    return [range(a, b) for a, b in itertools.pairwise(edges)]
 
 
 class TaskFailed(RuntimeError):

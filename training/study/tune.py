@@ -1,9 +1,11 @@
 """``altruism-mj tune``: the GA over batched trainings, with a resumable run folder.
 
-Each iteration's members are cut, in member order, into fixed chunks of ``ga.members_per_batch``;
-a chunk is one :func:`training.games.train_and_test` call (one batched training) and the chunks
-go through the executor. The chunking depends on the config only, and a run's result depends on
-its genes and seed only, so serial, process and Ray runs write the same history.
+Each iteration's members are cut, in member order, into one batch per worker
+(:func:`training.study.executors.batches`; more only where a batch would exceed
+``ga.members_per_batch``, a memory bound); a batch is one :func:`training.games.train_and_test`
+call (one batched training) and the batches go through the executor. A run's result depends on
+its genes and seed only, never on its batch-mates, so serial, process and Ray runs, and any
+worker count, write the same history.
 
 The run folder:
 
@@ -50,7 +52,7 @@ from training.run.folder import (
 )
 from training.run.plots import plot_ga_fitness
 from training.study import ga
-from training.study.executors import Executor, make_executor
+from training.study.executors import Executor, batches, make_executor
 from training.study.tune_finish import finish_tune, finished_best
 
 COMMAND = "tune"
@@ -176,13 +178,11 @@ def _loop(
     ) -> list[float]:
         inner.reset(total=len(genes))
         inner.set_description(f"iteration {iteration} members")
-        tasks = [
-            (game_name, exp, genes[k : k + per_batch], seeds[k : k + per_batch])
-            for k in range(0, len(genes), per_batch)
-        ]
+        cut = batches(len(genes), executor.workers, per_batch)
+        tasks = [(game_name, exp, genes[c.start : c.stop], seeds[c.start : c.stop]) for c in cut]
 
         def describe(index: int, task: tuple[Any, ...]) -> str:
-            first = index * per_batch
+            first = cut[index].start
             members = ", ".join(
                 f"member {first + j} {task[2][j]} seed {_seed_name(s)}"
                 for j, s in enumerate(task[3])

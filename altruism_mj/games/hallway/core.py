@@ -98,10 +98,38 @@ class HallwayStep(GameStep):
         return self.success
 
 
+def _hallway_step(
+    reward: np.ndarray,
+    terms: tuple[np.ndarray, ...],
+    terminated: np.ndarray,
+    truncated: np.ndarray,
+    together: np.ndarray,
+    individual: np.ndarray,
+) -> HallwayStep:
+    """The step's result from its arrays; ``terms`` are progress, proximity, finish_together,
+    finish_alone and the unweighted progress (R_ind's progress term)."""
+    progress, proximity, finish_together, finish_alone, advance = terms
+    named = {
+        "progress": progress,
+        "proximity": proximity,
+        "finish_together": finish_together,
+        "finish_alone": finish_alone,
+    }
+    split = {"progress": advance, "finish_together": finish_together, "finish_alone": finish_alone}
+    return HallwayStep(reward, named, terminated, truncated, together, individual, split)
+
+
 class HallwayBatch(SliderLockstep):
-    """n hallway races in lockstep: forces on two sliders, the crossing found inside a step."""
+    """n hallway races in lockstep: forces on two sliders, the crossing found inside a step.
+
+    ``kernels``: "numba" judges a step's rules in compiled kernels
+    (:mod:`altruism_mj.games.hallway.rules`), "numpy" in the numpy code of :meth:`step` (the
+    reference); both give the same numbers bit for bit. A trainer sets it from its learner's
+    ``kernels`` setting.
+    """
 
     agents = AGENTS
+    kernels = "numba"
 
     def __init__(self, n_envs: int, config: HallwayConfig, nthread: int = 0):
         super().__init__(n_envs, config, build_model(config), nthread)
@@ -117,6 +145,8 @@ class HallwayBatch(SliderLockstep):
         self.sim.ctrl[:, self._u_ids] = force
         self.sim.step(ids)
         x1 = self.positions()
+        if self.kernels == "numba":
+            return self._compiled_rules(x0, x1, ids)
         if ids is None:
             moving = None  # every environment moved
             self.steps += 1
@@ -158,18 +188,43 @@ class HallwayBatch(SliderLockstep):
             reward = progress + proximity
             individual = advance
 
-        terms = {
-            "progress": progress,
-            "proximity": proximity,
-            "finish_together": finish_together,
-            "finish_alone": finish_alone,
-        }
-        split = {
-            "progress": advance,
-            "finish_together": finish_together,
-            "finish_alone": finish_alone,
-        }
-        return HallwayStep(reward, terms, terminated, truncated, together, individual, split)
+        terms = (progress, proximity, finish_together, finish_alone, advance)
+        return _hallway_step(reward, terms, terminated, truncated, together, individual)
+
+    def _compiled_rules(
+        self, x0: np.ndarray, x1: np.ndarray, ids: np.ndarray | None
+    ) -> HallwayStep:
+        """The rules of :meth:`step` in two kernels and numpy's exp, the same numbers."""
+        from altruism_mj.games.hallway import rules  # on first use: numba's import is 0.3 s
+
+        cfg, n = self.config, self.n_envs
+        closeness = np.empty(n)
+        rules.gap_exponent(x1, cfg.proximity_width, closeness)
+        np.exp(closeness, out=closeness)  # numpy's exp, as the reference (see rules.py)
+        moving = self._false
+        if ids is not None:
+            moving = np.zeros(n, dtype=bool)
+            moving[ids] = True
+        terms, flags = np.empty((7, n, 2)), np.empty((3, n), dtype=bool)
+        rules.rules(
+            x0,
+            x1,
+            self.w,
+            closeness,
+            self.steps,
+            moving,
+            ids is not None,
+            self._max_steps,
+            cfg.hall_length,
+            cfg.proximity_gain,
+            cfg.together_distance,
+            cfg.reward_together,
+            cfg.reward_alone,
+            terms,
+            flags,
+        )
+        terminated, truncated, together = flags
+        return _hallway_step(terms[0], tuple(terms[1:6]), terminated, truncated, together, terms[6])
 
     def snapshot(self, action: np.ndarray | None) -> dict[str, np.ndarray]:
         """Trace frame: x and v of both agents and the force about to be applied."""

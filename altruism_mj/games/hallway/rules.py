@@ -1,0 +1,120 @@
+"""The hallway's rules of one control step as compiled kernels (numba), for
+:meth:`HallwayBatch.step <altruism_mj.games.hallway.core.HallwayBatch.step>`.
+
+Why: at the GA's batch of 4 races the rules are about twenty numpy calls on (4, 2) arrays, which
+cost more than the physics of the step. These kernels do the same arithmetic per environment in
+one pass, bit for bit (``tests/test_kernels.py`` checks them against the numpy rules on random
+positions): every expression is evaluated in the numpy code's order, and the terminal terms are
+added only in a step in which someone crossed, as the numpy code does.
+
+The one part left to numpy is the exponential of the proximity term: numba's ``exp`` (the C
+library's) and numpy's (its own SIMD code) differ in the last bit for a few per cent of the
+arguments, so :func:`gap_exponent` writes the argument, ``np.exp`` takes it in place, and
+:func:`rules` does the rest.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from altruism_mj.kernels import kernel
+
+
+@kernel
+def gap_exponent(x1: np.ndarray, width: float, out: np.ndarray) -> None:
+    """``out[e] = -((x1[e, 0] - x1[e, 1]) / width) ** 2``, the argument of the proximity exp."""
+    for e in range(x1.shape[0]):
+        g = (x1[e, 0] - x1[e, 1]) / width
+        out[e] = -(g * g)
+
+
+@kernel
+def rules(
+    x0: np.ndarray,
+    x1: np.ndarray,
+    w: np.ndarray,
+    closeness: np.ndarray,
+    steps: np.ndarray,
+    moving: np.ndarray,
+    masked: bool,
+    max_steps: int,
+    length: float,
+    gain: float,
+    together_distance: float,
+    reward_together: float,
+    reward_alone: float,
+    terms: np.ndarray,
+    flags: np.ndarray,
+) -> None:
+    """One control step's rules for every environment, from the positions before (``x0``) and
+    after (``x1``) it, both (n, 2), and ``closeness`` (n,) ``exp(gap_exponent)``.
+
+    Advances ``steps`` (of the ``moving`` environments when ``masked``) and writes ``terms``
+    (7, n, 2): reward, progress, proximity, finish_together, finish_alone, advance (the
+    unweighted progress) and the individual reward; ``flags`` (3, n): terminated, truncated,
+    together.
+    """
+    n = x0.shape[0]
+    any_crossed = False
+    for e in range(n):
+        for a in range(2):
+            if x1[e, a] >= length and x0[e, a] < length:
+                any_crossed = True
+    for e in range(n):
+        live = not masked or moving[e]
+        if live:
+            steps[e] += 1
+        truncated = steps[e] >= max_steps and live
+        near = gain * closeness[e]
+        if masked:
+            near = near * (1.0 if moving[e] else 0.0)
+        proximity = (1.0 - w[e]) * near
+        crossed0 = x1[e, 0] >= length and x0[e, 0] < length
+        crossed1 = x1[e, 1] >= length and x0[e, 1] < length
+        terminated = crossed0 or crossed1
+        together = False
+        if any_crossed:
+            # the crossing instant, as a fraction of the step, of the first to cross
+            t_first = np.inf
+            for a, crossed in ((0, crossed0), (1, crossed1)):
+                if crossed:
+                    dx = x1[e, a] - x0[e, a] if x1[e, a] > x0[e, a] else 1.0
+                    t_first = min(t_first, (length - x0[e, a]) / dx)
+            t_first = min(t_first, 1.0)
+            at0 = x0[e, 0] + t_first * (x1[e, 0] - x0[e, 0])
+            at1 = x0[e, 1] + t_first * (x1[e, 1] - x0[e, 1])
+            together = terminated and abs(at0 - at1) <= together_distance
+            if terminated:
+                truncated = False
+        # (flag * reward) as numpy's bool-times-float: a negative reward gives -0.0 when unmet
+        finish_together = (1.0 if together else 0.0) * reward_together
+        for a in range(2):
+            crossed = crossed0 if a == 0 else crossed1
+            advance = min(x1[e, a], length) - min(x0[e, a], length)
+            progress = w[e] * advance
+            finish_alone = (1.0 if crossed and not together else 0.0) * reward_alone
+            terms[1, e, a] = progress
+            terms[2, e, a] = proximity * 1.0
+            terms[5, e, a] = advance
+            if any_crossed:
+                terms[0, e, a] = progress + proximity + finish_together + finish_alone
+                terms[6, e, a] = advance + finish_together + finish_alone
+                terms[3, e, a] = finish_together
+                terms[4, e, a] = finish_alone
+            else:
+                terms[0, e, a] = progress + proximity
+                terms[6, e, a] = advance
+                terms[3, e, a] = 0.0
+                terms[4, e, a] = 0.0
+        flags[0, e] = terminated
+        flags[1, e] = truncated
+        flags[2, e] = together
+
+
+def compile_all() -> None:
+    """Compile (or load from the disk cache) both kernels for their float64 signatures."""
+    x, f = np.zeros((1, 2)), np.zeros(1)
+    gap_exponent(x, 1.0, f)
+    flags = np.zeros((3, 1), dtype=np.bool_)
+    rules(x, x, f, f, np.zeros(1, np.int64), flags[0], False, 1, 1.0, 1.0, 1.0, 1.0, 1.0,
+          np.zeros((7, 1, 2)), flags)  # fmt: skip

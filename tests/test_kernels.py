@@ -1,0 +1,216 @@
+"""The compiled kernels against their numpy references, bit for bit, on random inputs.
+
+Each kernel (training.learners.kernels, altruism_mj.games.hallway.rules) replaces numpy calls
+that stay in the code as the reference (``kernels="numpy"``); here both run on the same random
+inputs and must give the same bytes (``tobytes`` also tells 0.0 from -0.0).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from altruism_mj.games.hallway import HallwayBatch, HallwayConfig
+from altruism_mj.kernels import cache_dir, check_backend
+from training.learners import kernels
+from training.learners.facl import FACL
+from training.learners.fuzzy import FuzzyGrid
+from training.learners.hierarchical import LowLevelPolicies, SlotFACL
+
+GRIDS = [
+    ([(0.0, 1.0)], 3),
+    ([(0.0, 15.0), (-1.0, 8.0)], 9),
+    ([(0.0, 15.0), (-1.0, 8.0), (-5.0, 5.0), (-1.0, 8.0)], 7),
+    ([(-1.0, 1.0)] * 5, [6, 2, 3, 6, 4]),
+    ([(-2.0, 3.0)] * 6, 4),
+]
+
+
+def same(a: np.ndarray, b: np.ndarray) -> bool:
+    """Equal shape, dtype and bytes."""
+    a, b = np.asarray(a), np.asarray(b)
+    return a.shape == b.shape and a.dtype == b.dtype and a.tobytes() == b.tobytes()
+
+
+def inputs(grid: FuzzyGrid, rng: np.random.Generator, rows: int) -> np.ndarray:
+    """Random inputs, a fifth of them outside the grid's range, some exactly on a centre."""
+    span = grid.hi - grid.lo
+    x = rng.uniform(grid.lo - 0.2 * span, grid.hi + 0.2 * span, (rows, grid.n_inputs))
+    on_centre = rng.random(x.shape) < 0.1
+    centres = grid.lo + span * rng.integers(0, grid.counts, x.shape) / (grid.counts - 1)
+    return np.where(on_centre, centres, x)
+
+
+def test_the_cache_lives_outside_the_repository():
+    import numba
+
+    assert check_backend("numba") == "numba"
+    with pytest.raises(ValueError, match="kernels must be one of"):
+        check_backend("cuda")
+    folder = cache_dir()
+    assert numba.config.CACHE_DIR
+    assert "altruism_mj" not in str(folder) and "training" not in folder.parts
+
+
+@pytest.mark.parametrize("n", [1, 3, 7, 8, 9, 16, 31, 64, 127, 128, 129, 250, 256, 1000, 4099])
+def test_pairwise_sum_is_numpys(n):
+    rng = np.random.default_rng(n)
+    a = rng.standard_normal(n) * np.exp(rng.standard_normal(n) * 6)
+    assert same(kernels.pairwise_sum(a, 0, n), np.add.reduce(a))
+    assert same(kernels.pairwise_sum(np.r_[0.5, a], 1, n), np.add.reduce(a))
+
+
+@pytest.mark.parametrize(("ranges", "mfs"), GRIDS)
+def test_fire_is_the_numpy_firing(ranges, mfs):
+    grid = FuzzyGrid(ranges, mfs)
+    rng = np.random.default_rng(grid.n_inputs)
+    x = inputs(grid, rng, 500)
+    rows = rng.integers(0, 9, 500)
+    index = np.empty((500, grid.n_fired), dtype=np.int64)
+    strength = np.empty((500, grid.n_fired))
+    kernels.fire(x, *grid.kernel_args, rows, grid.n_rules, index, strength)
+    ref_index, ref_strength = grid.fire(x, grid.corner_offsets(rows[:, None] * grid.n_rules))
+    assert same(index, ref_index) and same(strength, ref_strength)
+
+
+def test_a_nan_input_fires_rule_zero_with_nan_strengths():
+    grid = FuzzyGrid([(0.0, 1.0), (0.0, 1.0)], 3)
+    index = np.empty((1, 4), dtype=np.int64)
+    strength = np.empty((1, 4))
+    x = np.array([[np.nan, 0.5]])
+    kernels.fire(x, *grid.kernel_args, np.zeros(1, dtype=np.int64), 0, index, strength)
+    assert (index >= 0).all() and (index < grid.n_rules).all() and np.isnan(strength).all()
+
+
+def _pair(kind: type, grid: FuzzyGrid, n: int, rng: np.random.Generator, **kw) -> list:
+    """Two learners of ``kind`` (FACL or SlotFACL) with the same random tables and genes, one
+    per backend."""
+    gamma, sigma = rng.random(n), rng.random(n)
+    pair = []
+    for backend in ("numba", "numpy"):
+        f = kind(grid, n, gamma=gamma, sigma=sigma, alpha=0.1, beta=0.05, kernels=backend, **kw)
+        facl = f if isinstance(f, FACL) else f.core
+        facl._tables[:] = np.random.default_rng(1).normal(0, 2, facl._tables.shape)
+        pair.append(f)
+    return pair
+
+
+@pytest.mark.parametrize("clip_exploration", [True, False])
+@pytest.mark.parametrize(("ranges", "mfs"), GRIDS[1:4])
+def test_facl_control_step_is_the_numpy_one(ranges, mfs, clip_exploration):
+    """fire_value, act_explore and learn, chained over many steps, masks and all."""
+    grid = FuzzyGrid(ranges, mfs)
+    rng = np.random.default_rng(3)
+    n = 12
+    compiled, reference = _pair(
+        FACL, grid, n, rng, output_limits=(-3.0, 3.0), clip_exploration=clip_exploration
+    )
+    x = inputs(grid, rng, n)
+    for step in range(60):
+        noise = rng.standard_normal(n) * 3
+        reward = rng.standard_normal(n)
+        learning = None if step % 3 else rng.random(n) < 0.5
+        x_next = inputs(grid, rng, n)
+        results = []
+        for f in (compiled, reference):
+            flat, strength, _ = f.fire_value(x)
+            taken, value, explored, weights = f.act_explore(flat, strength, noise)
+            _, _, value_next = f.fire_value(x_next)
+            delta = f.learn(flat, strength, value, weights, reward, value_next, explored, learning)
+            results.append((flat, strength, taken, value, explored, value_next, delta))
+        for a, b in zip(*results, strict=True):
+            assert same(a, b)
+        x = x_next
+    assert same(compiled._tables, reference._tables)
+
+
+def test_facl_with_a_replaced_table_takes_the_numpy_path():
+    grid = FuzzyGrid([(0.0, 1.0)] * 2, 3)
+    f = FACL(
+        grid, 2, gamma=0.9, sigma=0.1, alpha=0.1, beta=0.1, output_limits=(-1, 1), kernels="numba"
+    )
+    f.actor = np.ones((2, grid.n_rules))
+    flat, strength, _ = f.fire_value(np.full((2, 2), 0.3))
+    taken, *_ = f.act_explore(flat, strength, np.zeros(2))
+    assert np.allclose(taken, 1.0)  # the replaced actor's output (the kernel reads the old)
+
+
+@pytest.mark.parametrize("clip", [True, False])
+@pytest.mark.parametrize(("ranges", "mfs"), [GRIDS[1], GRIDS[3], GRIDS[4]])
+def test_slot_facl_is_the_numpy_one_with_shared_learners(ranges, mfs, clip):
+    """Many slots per learner: the summed updates (np.add.at) must add in the same order."""
+    grid = FuzzyGrid(ranges, mfs)
+    rng = np.random.default_rng(4)
+    slots, learners = 40, 3
+    compiled, reference = _pair(
+        SlotFACL, grid, learners, rng, output_limits=(-1.0, 1.0), clip_exploration=clip
+    )
+    for _ in range(30):
+        learner = rng.integers(0, learners, slots)
+        x, x_next = inputs(grid, rng, slots), inputs(grid, rng, slots)
+        noise, reward = rng.standard_normal(slots), rng.standard_normal(slots)
+        results = []
+        for f in (compiled, reference):
+            flat, strength = f.fire(x, learner)
+            u = f.output(flat, strength)
+            taken, explored = f.explore_both(u, learner, noise)
+            flat_next, strength_next = f.fire(x_next, learner)
+            value_next = f.value(flat_next, strength_next)
+            delta = f.update(flat, strength, reward, value_next, explored, learner)
+            results.append((flat, strength, u, taken, explored, value_next, delta))
+        for a, b in zip(*results, strict=True):
+            assert same(a, b)
+    assert same(compiled.core._tables, reference.core._tables)
+
+
+def test_llp_heading_is_the_numpy_one():
+    grid = FuzzyGrid([(-5.0, 5.0), (-4.0, 4.0)], 9)
+    rng = np.random.default_rng(5)
+    llps = LowLevelPolicies(
+        grid, rng.normal(0, 2, (4, grid.n_rules)), rng.uniform(-3, 3, 4), ("a", "b", "c", "d")
+    )
+    which = rng.integers(0, 4, (16, 3))
+    xy = rng.uniform(-6, 6, (16, 3, 2))
+    compiled = dataclasses.replace(llps, kernels="numba").heading(which, xy)
+    assert same(compiled, llps.heading(which, xy))
+
+
+def _hallway_pair(n: int) -> tuple[HallwayBatch, HallwayBatch]:
+    cfg = HallwayConfig(max_episode_seconds=3.0)
+    pair = (HallwayBatch(n, cfg), HallwayBatch(n, cfg))
+    pair[0].kernels, pair[1].kernels = "numba", "numpy"
+    return pair
+
+
+@pytest.mark.parametrize("n", [1, 4, 33])
+def test_hallway_rules_are_the_numpy_ones(n):
+    """Random forces from starts near the line: crossings together and alone, time limits,
+    resets and steps of only some environments."""
+    rng = np.random.default_rng(n)
+    envs = _hallway_pair(n)
+    w = rng.random(n)
+    starts = rng.uniform(11.0, 14.9, (n, 2))
+    for env in envs:
+        env.w = w.copy()
+        env.reset(np.arange(n), starts)
+    fields = ("reward", "terminated", "truncated", "success", "individual")
+    crossed = 0
+    for step in range(120):
+        force = rng.uniform(-3.0, 3.0, (n, 2))
+        ids = None if step % 4 else np.flatnonzero(rng.random(n) < 0.6)
+        out = [env.step(force, ids) for env in envs]
+        for name in fields:
+            assert same(getattr(out[0], name), getattr(out[1], name)), name
+        for name in out[1].terms:
+            assert same(out[0].terms[name], out[1].terms[name]), name
+        for name in out[1].individual_terms:
+            assert same(out[0].individual_terms[name], out[1].individual_terms[name]), name
+        assert same(envs[0].steps, envs[1].steps)
+        done = np.flatnonzero(out[1].terminated | out[1].truncated)
+        crossed += int(out[1].terminated.sum())
+        again = rng.uniform(11.0, 14.9, (len(done), 2))
+        for env in envs:
+            env.reset(done, again)
+    assert crossed > 0  # the crossing branch was exercised

@@ -1,0 +1,371 @@
+"""Compiled kernels of the fuzzy learners: firing, reads, exploration and the TD updates.
+
+Why: at the GA's small batches a control step is a few dozen numpy calls on arrays of a few
+dozen numbers, each costing microseconds of call overhead (docs/performance.md). These numba
+kernels (nopython, no ``fastmath``) do the same arithmetic in one call each, so a flat control
+step makes three compiled calls where the numpy path makes about twenty.
+
+Bit-identity with the numpy reference (:mod:`training.learners.fuzzy`, :mod:`.facl`,
+:mod:`.hierarchical`) is by construction:
+
+- every elementwise expression is evaluated in the numpy path's order (``a + b * c - d`` as
+  ``(a + b * c) - d``, ``beta * delta * e`` as ``(beta * delta) * e``);
+- a sum over the fired rules is :func:`pairwise_sum`, numpy's own pairwise summation of a
+  contiguous row (eight accumulators below 128 elements, the identity 0.0 added first), which
+  is what ``np.add.reduce(..., axis=-1)`` does on the C-ordered rows the numpy path builds;
+- the firing product runs over the inputs in input order, as ``np.multiply.reduce`` does;
+- updates into a shared learner (:class:`~training.learners.hierarchical.SlotFACL`) are applied
+  slot after slot, rule after rule, as ``np.add.at`` applies them.
+
+``tests/test_kernels.py`` checks each kernel against the numpy path on random inputs, bit for
+bit. One deliberate difference: a NaN input fires rule 0 of its grid with NaN strengths (the
+TD error then turns NaN and :func:`~training.learners.facl.check_finite` stops the training),
+where the numpy path would index with a garbage integer and raise ``IndexError``.
+
+The compiled code is cached on disk in a user cache folder, never in the repository
+(:mod:`altruism_mj.kernels`, which also holds the compile options every kernel shares).
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from altruism_mj.kernels import kernel
+
+
+@kernel
+def _pairwise_block(a: np.ndarray, start: int, n: int) -> float:
+    """numpy's ``pairwise_sum`` of the contiguous ``a[start:start + n]`` for n <= 128."""
+    if n < 8:
+        res = 0.0
+        for i in range(start, start + n):
+            res += a[i]
+        return res
+    if n > 128:
+        raise ValueError("a block of a pairwise sum has at most 128 elements")
+    r0, r1, r2, r3 = a[start], a[start + 1], a[start + 2], a[start + 3]
+    r4, r5, r6, r7 = a[start + 4], a[start + 5], a[start + 6], a[start + 7]
+    i = 8
+    while i < n - (n % 8):
+        k = start + i
+        r0 += a[k]
+        r1 += a[k + 1]
+        r2 += a[k + 2]
+        r3 += a[k + 3]
+        r4 += a[k + 4]
+        r5 += a[k + 5]
+        r6 += a[k + 6]
+        r7 += a[k + 7]
+        i += 8
+    res = ((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7))
+    while i < n:
+        res += a[start + i]
+        i += 1
+    return res
+
+
+@kernel
+def pairwise_sum(a: np.ndarray, start: int, n: int) -> float:
+    """numpy's pairwise sum of the contiguous ``a[start:start + n]``.
+
+    numpy halves a sum of more than 128 elements recursively (the first half a multiple of 8)
+    and adds the halves' sums; numba cannot cache a recursive function, so the halving runs on
+    an explicit stack, in the same order (left sum + right sum).
+    """
+    if n <= 128:
+        return _pairwise_block(a, start, n)
+    depth = 128  # far more than the halvings of any array that fits in memory
+    task_start = np.empty(depth, dtype=np.int64)
+    task_n = np.empty(depth, dtype=np.int64)
+    task_stage = np.zeros(depth, dtype=np.int64)  # 0: new, 1: left pushed, 2: both pushed
+    sums = np.empty(depth)
+    task_start[0], task_n[0], top, n_sums = start, n, 1, 0
+    while top:
+        s, m, stage = task_start[top - 1], task_n[top - 1], task_stage[top - 1]
+        if m <= 128:
+            sums[n_sums] = _pairwise_block(a, s, m)
+            n_sums += 1
+            top -= 1
+            continue
+        half = m // 2
+        half -= half % 8
+        if stage == 2:  # both halves summed: replace them by their sum
+            n_sums -= 1
+            sums[n_sums - 1] = sums[n_sums - 1] + sums[n_sums]
+            top -= 1
+            continue
+        task_stage[top - 1] = stage + 1
+        task_start[top], task_n[top], task_stage[top] = (
+            (s, half, 0)
+            if stage == 0
+            else (
+                s + half,
+                m - half,
+                0,
+            )
+        )
+        top += 1
+    return sums[0]
+
+
+@kernel
+def _weighted_sum(table: np.ndarray, flat: np.ndarray, strength: np.ndarray, row: int) -> float:
+    """``np.add.reduce(table[flat[row]] * strength[row])``: the fired rules' weighted sum."""
+    n = flat.shape[1]
+    products = np.empty(n)
+    for c in range(n):
+        products[c] = table[flat[row, c]] * strength[row, c]
+    return 0.0 + pairwise_sum(products, 0, n)  # add.reduce starts from its identity, 0.0
+
+
+@kernel
+def fire(
+    x: np.ndarray,
+    lo: np.ndarray,
+    hi: np.ndarray,
+    scale: np.ndarray,
+    top: np.ndarray,
+    strides: np.ndarray,
+    corner: np.ndarray,
+    row_offset: np.ndarray,
+    row_scale: int,
+    index: np.ndarray,
+    strength: np.ndarray,
+) -> None:
+    """:meth:`FuzzyGrid.fire` of ``x`` (rows, n) into ``index`` and ``strength`` (rows, 2^n).
+
+    Row r's indices are offset by ``row_offset[r] * row_scale`` (its learner's first rule in a
+    flat weight table; ``row_scale`` 0 for plain rule indices).
+    """
+    rows, n = x.shape
+    n_fired = corner.shape[0]
+    upper = np.empty(n)
+    for r in range(rows):
+        base = row_offset[r] * row_scale
+        for i in range(n):
+            t = x[r, i]
+            if t < lo[i]:  # np.maximum then np.minimum: NaN passes, ties keep t
+                t = lo[i]
+            if t > hi[i]:
+                t = hi[i]
+            t = (t - lo[i]) * scale[i]
+            # NaN: rule 0 with NaN strengths (see the module docstring)
+            k = 0 if t != t else min(np.int64(t), top[i])
+            upper[i] = t - k
+            base += k * strides[i]
+        for c in range(n_fired):
+            index[r, c] = base + corner[c]
+            s = upper[0] if c & 1 else 1.0 - upper[0]
+            for i in range(1, n):
+                s *= upper[i] if (c >> i) & 1 else 1.0 - upper[i]
+            strength[r, c] = s
+
+
+@kernel
+def read(
+    table: np.ndarray,
+    flat: np.ndarray,
+    strength: np.ndarray,
+    lo: float,
+    hi: float,
+    clip: bool,
+    out: np.ndarray,
+) -> None:
+    """``out[r] = sum_c table[flat[r, c]] * strength[r, c]``, clipped to [lo, hi] if ``clip``."""
+    for r in range(flat.shape[0]):
+        u = _weighted_sum(table, flat, strength, r)
+        if clip:
+            u = _clip(u, lo, hi)
+        out[r] = u
+
+
+@kernel
+def _clip(u: float, lo: float, hi: float) -> float:
+    """``np.minimum(np.maximum(u, lo), hi)`` (NaN passes)."""
+    if u < lo:
+        u = lo
+    if u > hi:
+        u = hi
+    return u
+
+
+@kernel
+def explore(
+    u: np.ndarray,
+    sigma: np.ndarray,
+    learner: np.ndarray,
+    noise: np.ndarray,
+    lo: float,
+    hi: float,
+    clip_exploration: bool,
+    taken: np.ndarray,
+    exploration: np.ndarray,
+) -> None:
+    """u' = clip(u + sigma N(0, 1)) with each row's learner's sigma, and the actor update's
+    exploration term: u' - u, or the noise sigma N(0, 1) with ``clip_exploration`` off."""
+    for r in range(u.shape[0]):
+        drawn = sigma[learner[r]] * noise[r]
+        t = _clip(u[r] + drawn, lo, hi)
+        taken[r] = t
+        exploration[r] = t - u[r] if clip_exploration else drawn
+
+
+@kernel
+def act_explore(
+    tables: np.ndarray,
+    flat: np.ndarray,
+    strength: np.ndarray,
+    sigma: np.ndarray,
+    noise: np.ndarray,
+    lo: float,
+    hi: float,
+    clip_exploration: bool,
+    value: np.ndarray,
+    taken: np.ndarray,
+    exploration: np.ndarray,
+) -> None:
+    """:meth:`FACL.act` then :meth:`FACL.explore` and :meth:`FACL.exploration`, for one learner
+    per row; ``tables`` is the (2, n_learners * n_rules) actor and critic."""
+    actor, critic = tables[0], tables[1]
+    for r in range(flat.shape[0]):
+        u = _clip(_weighted_sum(actor, flat, strength, r), lo, hi)
+        value[r] = _weighted_sum(critic, flat, strength, r)
+        drawn = sigma[r] * noise[r]
+        t = _clip(u + drawn, lo, hi)
+        taken[r] = t
+        exploration[r] = t - u if clip_exploration else drawn
+
+
+@kernel
+def learn(
+    tables: np.ndarray,
+    flat: np.ndarray,
+    strength: np.ndarray,
+    value: np.ndarray,
+    reward: np.ndarray,
+    gamma: np.ndarray,
+    value_next: np.ndarray,
+    exploration: np.ndarray,
+    alpha: float,
+    beta: float,
+    learning: np.ndarray,
+    masked: bool,
+    delta: np.ndarray,
+) -> None:
+    """:meth:`FACL.learn`: one TD step per learner (row), in place; ``learning`` is read only
+    when ``masked`` (a learner outside it gets delta 0 and an unchanged table)."""
+    actor, critic = tables[0], tables[1]
+    for r in range(flat.shape[0]):
+        d = reward[r] + gamma[r] * value_next[r] - value[r]
+        if masked and not learning[r]:
+            d = 0.0
+        delta[r] = d
+        step_actor = beta * d * exploration[r]
+        step_critic = alpha * d
+        for c in range(flat.shape[1]):
+            i = flat[r, c]
+            actor[i] = actor[i] + step_actor * strength[r, c]
+            critic[i] = critic[i] + step_critic * strength[r, c]
+
+
+@kernel
+def fire_read(
+    x: np.ndarray,
+    lo: np.ndarray,
+    hi: np.ndarray,
+    scale: np.ndarray,
+    top: np.ndarray,
+    strides: np.ndarray,
+    corner: np.ndarray,
+    row_offset: np.ndarray,
+    row_scale: int,
+    table: np.ndarray,
+    index: np.ndarray,
+    strength: np.ndarray,
+    value: np.ndarray,
+) -> None:
+    """:func:`fire` then :func:`read` of ``table`` (no clip) at the fired rules: the firing of
+    the next state and its value V(s') in one call."""
+    fire(x, lo, hi, scale, top, strides, corner, row_offset, row_scale, index, strength)
+    read(table, index, strength, 0.0, 0.0, False, value)
+
+
+@kernel
+def slot_update(
+    actor: np.ndarray,
+    critic: np.ndarray,
+    flat: np.ndarray,
+    strength: np.ndarray,
+    reward: np.ndarray,
+    gamma: np.ndarray,
+    learner: np.ndarray,
+    value_next: np.ndarray,
+    exploration: np.ndarray,
+    alpha: float,
+    beta: float,
+    delta: np.ndarray,
+) -> None:
+    """:meth:`SlotFACL.update`: every delta from the weights before the call, then the updates
+    summed into shared learners slot by slot, as ``np.add.at`` does."""
+    slots = flat.shape[0]
+    for s in range(slots):
+        value = _weighted_sum(critic, flat, strength, s)
+        delta[s] = reward[s] + gamma[learner[s]] * value_next[s] - value
+    for s in range(slots):
+        step = alpha * delta[s]
+        for c in range(flat.shape[1]):
+            i = flat[s, c]
+            critic[i] = critic[i] + step * strength[s, c]
+    for s in range(slots):
+        step = beta * delta[s] * exploration[s]
+        for c in range(flat.shape[1]):
+            i = flat[s, c]
+            actor[i] = actor[i] + step * strength[s, c]
+
+
+@kernel
+def heading(
+    xy: np.ndarray,
+    lo: np.ndarray,
+    hi: np.ndarray,
+    scale: np.ndarray,
+    top: np.ndarray,
+    strides: np.ndarray,
+    corner: np.ndarray,
+    rows: np.ndarray,
+    n_rules: int,
+    actor: np.ndarray,
+    centre: np.ndarray,
+    limit: float,
+    out: np.ndarray,
+) -> None:
+    """:meth:`LowLevelPolicies.heading`: fire ``xy`` (n, 2), read LLP ``rows[k]``'s actor
+    (flattened, n_llp * n_rules), clip to +-``limit``, add its centre."""
+    n, n_fired = xy.shape[0], corner.shape[0]
+    index = np.empty((n, n_fired), dtype=np.int64)
+    strength = np.empty((n, n_fired))
+    fire(xy, lo, hi, scale, top, strides, corner, rows, n_rules, index, strength)
+    for k in range(n):
+        u = _clip(_weighted_sum(actor, index, strength, k), -limit, limit)
+        out[k] = u + centre[rows[k]]
+
+
+def compile_all() -> float:
+    """Compile (or load from the disk cache) every kernel for its float64/int64 signature by
+    calling it once on tiny inputs; returns the seconds it took. The bench reports it."""
+    start = time.perf_counter()
+    f, i = np.zeros(1), np.zeros(1, dtype=np.int64)
+    f2, i2 = np.zeros((1, 1)), np.zeros((1, 1), dtype=np.int64)
+    b = np.zeros(1, dtype=np.bool_)
+    tables = np.zeros((2, 1))
+    fire(f2, f, f, f, i, i, i, i, 0, i2, f2)
+    read(f, i2, f2, 0.0, 0.0, False, f)
+    explore(f, f, i, f, 0.0, 0.0, True, f, f)
+    act_explore(tables, i2, f2, f, f, 0.0, 0.0, True, f, f, f)
+    learn(tables, i2, f2, f, f, f, f, f, 0.0, 0.0, b, False, f)
+    fire_read(f2, f, f, f, i, i, i, i, 0, f, i2, f2, f)
+    slot_update(f, f, i2, f2, f, f, i, f, f, 0.0, 0.0, f)
+    heading(f2, f, f, f, i, i, i, i, 0, f, f, 0.0, f)
+    return time.perf_counter() - start
