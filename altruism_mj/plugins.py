@@ -47,7 +47,13 @@ def load_entry_points(group: str, accept: Callable[[Any], bool] | None = None) -
     _LOADED.add(group)
     import_plugins()
     for entry in entry_points(group=group):
-        obj = entry.load()
+        try:
+            obj = entry.load()
+        except Exception as err:  # a broken plugin is named in one line, not a traceback
+            raise ConfigError(
+                f"entry point '{entry.name} = {entry.value}' ({group}) cannot be loaded: "
+                f"{type(err).__name__}: {err}"
+            ) from err
         if accept is None or not accept(obj):
             obj()
 
