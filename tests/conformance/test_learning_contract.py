@@ -93,7 +93,8 @@ def test_the_cli_trains_evaluates_reports_and_renders_a_tiny_run(game, tmp_path)
     assert evaluated.returncode == 0, evaluated.stderr
     result = json.loads(evaluated.stdout.strip().splitlines()[-1])
     assert result["matches_summary"] is True and result["fitness"] == summary["fitness"]
-    reported = run_cli("report", str(out))
+    # One contrast run is enough to cover the selfish contrast; the folder has two.
+    reported = run_cli("report", str(out), "--contrast-runs", "1")
     assert reported.returncode == 0, reported.stderr
     report = (out / "report.md").read_text()
     images = re.findall(r"!\[[^\]]*\]\(([^)]+\.png)\)", report)

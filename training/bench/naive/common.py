@@ -1,4 +1,5 @@
-"""What the naive baselines share: dense fuzzy firing, and the ``python -m`` entry point.
+"""What the naive baselines share: the planar robots' addresses, dense fuzzy firing, and the
+``python -m`` entry point.
 
 Dense on purpose: every one of the K^n rules is evaluated each step, as a first implementation
 would; the package's :class:`training.learners.fuzzy.FuzzyGrid` fires only the 2^n that can.
@@ -11,9 +12,39 @@ import json
 from collections.abc import Callable
 from typing import Any
 
+import mujoco
 import numpy as np
 
 from training.config import load_experiment
+
+
+class PlanarScene:
+    """One ``MjData`` of a scene of planar slide-and-yaw robots, with each robot's addresses
+    looked up by name once, as a first implementation would: the stag hunt's and the room's
+    naive games share it."""
+
+    def __init__(self, model: mujoco.MjModel, agents: tuple[str, ...], game: str, substeps: int):
+        self.model = m = model
+        self.data = mujoco.MjData(m)
+        self.substeps = substeps
+
+        def joint(a: str, name: str) -> int:
+            return mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, f"{a}/{name}")
+
+        def actuator(a: str, name: str) -> int:
+            return mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, f"{a}/{name}")
+
+        if joint(agents[0], "slide_x") < 0:
+            raise ValueError(f"naive {game}: the robot is not a planar slide robot")
+        self.qx = [int(m.jnt_qposadr[joint(a, "slide_x")]) for a in agents]
+        self.qy = [int(m.jnt_qposadr[joint(a, "slide_y")]) for a in agents]
+        self.qyaw = [int(m.jnt_qposadr[joint(a, "yaw")]) for a in agents]
+        self.vx = [int(m.jnt_dofadr[joint(a, "slide_x")]) for a in agents]
+        self.vy = [int(m.jnt_dofadr[joint(a, "slide_y")]) for a in agents]
+        self.u = [(actuator(a, "vel_x"), actuator(a, "vel_y"), actuator(a, "turn")) for a in agents]
+        mujoco.mj_kinematics(m, self.data)
+        bases = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, f"{a}/base") for a in agents]
+        self.origin = [self.data.xpos[b, :2].copy() for b in bases]
 
 
 class DenseFuzzy:

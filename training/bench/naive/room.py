@@ -40,7 +40,7 @@ import mujoco
 import numpy as np
 
 from altruism_mj.games.room import AGENTS, CRASH_PARK, DOOR, EXIT_PARK, EXIT_Y, build_model
-from training.bench.naive.common import DenseActorCritic, DenseFuzzy, run_main
+from training.bench.naive.common import DenseActorCritic, DenseFuzzy, PlanarScene, run_main
 from training.games.room.learning import RoomExperiment, low_level_policies
 
 
@@ -83,32 +83,12 @@ class SharedHLP(DenseActorCritic):
         self.collected = [0.0] * len(self.open)
 
 
-class Room:
+class Room(PlanarScene):
     """One room with five robots on one MjData."""
 
     def __init__(self, config):
+        super().__init__(build_model(config), AGENTS, "room", config.substeps)
         self.cfg = config
-        self.model = m = build_model(config)
-        self.data = mujoco.MjData(m)
-        self.substeps = config.substeps
-
-        def joint(a, name):
-            return mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, f"{a}/{name}")
-
-        def actuator(a, name):
-            return mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, f"{a}/{name}")
-
-        if joint(AGENTS[0], "slide_x") < 0:
-            raise ValueError(f"naive room: robot '{config.robot}' is not a planar slide robot")
-        self.qx = [int(m.jnt_qposadr[joint(a, "slide_x")]) for a in AGENTS]
-        self.qy = [int(m.jnt_qposadr[joint(a, "slide_y")]) for a in AGENTS]
-        self.qyaw = [int(m.jnt_qposadr[joint(a, "yaw")]) for a in AGENTS]
-        self.vx = [int(m.jnt_dofadr[joint(a, "slide_x")]) for a in AGENTS]
-        self.vy = [int(m.jnt_dofadr[joint(a, "slide_y")]) for a in AGENTS]
-        self.u = [(actuator(a, "vel_x"), actuator(a, "vel_y"), actuator(a, "turn")) for a in AGENTS]
-        mujoco.mj_kinematics(m, self.data)
-        bases = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, f"{a}/base") for a in AGENTS]
-        self.origin = [tuple(self.data.xpos[b, :2]) for b in bases]
         self.steps = 0
         self.in_room = [True] * 5
         self.exit_rank = [-1] * 5

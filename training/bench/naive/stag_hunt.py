@@ -28,7 +28,7 @@ import mujoco
 import numpy as np
 
 from altruism_mj.games.stag_hunt import AGENTS, build_model
-from training.bench.naive.common import DenseActorCritic, DenseFuzzy, run_main
+from training.bench.naive.common import DenseActorCritic, DenseFuzzy, PlanarScene, run_main
 from training.games.stag_hunt.learning import StagHuntExperiment, low_level_policies
 
 NONE, STAG, BERRIES = 0, 1, 2
@@ -56,28 +56,12 @@ class DenseHLP(DenseActorCritic):
         self.open, self.collected = None, 0.0
 
 
-class StagHunt:
+class StagHunt(PlanarScene):
     """One stag hunt on one MjData."""
 
     def __init__(self, config):
+        super().__init__(build_model(config), AGENTS, "stag hunt", config.substeps)
         self.cfg = config
-        self.model = m = build_model(config)
-        self.data = mujoco.MjData(m)
-        self.substeps = config.substeps
-
-        def jnt(a, j):
-            return int(m.jnt_qposadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, f"{a}/{j}")])
-
-        def act(a, name):
-            return mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, f"{a}/{name}")
-
-        self.qx = [jnt(a, "slide_x") for a in AGENTS]
-        self.qy = [jnt(a, "slide_y") for a in AGENTS]
-        self.qyaw = [jnt(a, "yaw") for a in AGENTS]
-        self.u = [(act(a, "vel_x"), act(a, "vel_y"), act(a, "turn")) for a in AGENTS]
-        mujoco.mj_kinematics(m, self.data)
-        bases = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, f"{a}/base") for a in AGENTS]
-        self.origin = [self.data.xpos[b, :2].copy() for b in bases]
         self.goals = [np.array(config.stag), np.array(config.berries)]
         self.steps = 0
         self.committed = [NONE] * 3
