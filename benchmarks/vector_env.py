@@ -17,28 +17,14 @@ import argparse
 import json
 import os
 import platform
-import time
-from collections.abc import Callable
 from typing import Any
 
 import numpy as np
 
 from altruism_mj import envs
+from training.bench.timing import time_calls
 
 POOL = 32  # pre-drawn random action batches, cycled
-
-
-def _timed(step: Callable[[int], None], seconds: float, warmup: int = 3) -> tuple[int, float]:
-    """Call ``step(k)`` for at least ``seconds`` after ``warmup`` calls; (calls, wall time)."""
-    for k in range(warmup):
-        step(k)
-    calls, started = 0, time.perf_counter()
-    while True:
-        step(calls)
-        calls += 1
-        elapsed = time.perf_counter() - started
-        if elapsed >= seconds:
-            return calls, elapsed
 
 
 def pettingzoo_rate(name: str, seconds: float) -> float:
@@ -55,7 +41,7 @@ def pettingzoo_rate(name: str, seconds: float) -> float:
             env.reset()
         env.step(pool[k % POOL])
 
-    calls, elapsed = _timed(step, seconds)
+    calls, elapsed = time_calls(step, seconds)
     return calls / elapsed
 
 
@@ -69,7 +55,7 @@ def supersuit_rate(name: str, copies: int, seconds: float) -> float:
     space = vec.action_space
     space.seed(0)
     pool = [np.stack([space.sample() for _ in range(vec.num_envs)]) for _ in range(POOL)]
-    calls, elapsed = _timed(lambda k: vec.step(pool[k % POOL]), seconds)
+    calls, elapsed = time_calls(lambda k: vec.step(pool[k % POOL]), seconds)
     return calls * copies / elapsed
 
 
@@ -79,7 +65,7 @@ def vector_rate(name: str, games: int, seconds: float, nthread: int) -> float:
     vec.reset(seed=0)
     vec.action_space.seed(0)
     pool = [vec.action_space.sample() for _ in range(POOL)]
-    calls, elapsed = _timed(lambda k: vec.step(pool[k % POOL]), seconds)
+    calls, elapsed = time_calls(lambda k: vec.step(pool[k % POOL]), seconds)
     return calls * games / elapsed
 
 

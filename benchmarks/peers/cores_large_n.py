@@ -24,9 +24,10 @@ from typing import Any
 
 import mujoco
 import numpy as np
-from vmas_side_by_side import timed, write_json  # this folder's (torch is imported lazily)
+from vmas_side_by_side import write_json  # this folder's (torch is imported lazily)
 
 from altruism_mj.games import game_spec
+from training.bench.timing import time_calls
 
 
 def measure(name: str, n: int, nthread: int, seconds: float, rounds: int) -> dict[str, Any]:
@@ -50,9 +51,9 @@ def measure(name: str, n: int, nthread: int, seconds: float, rounds: int) -> dic
 
     physics, core = 0.0, 0.0  # env-steps/s
     for _ in range(rounds):
-        calls, elapsed = timed(lambda k: env.sim.step(), seconds / rounds)
+        calls, elapsed = time_calls(lambda k: env.sim.step(), seconds / rounds)
         physics = max(physics, calls * n / elapsed)
-        calls, elapsed = timed(step, seconds / rounds)
+        calls, elapsed = time_calls(step, seconds / rounds)
         core = max(core, calls * n / elapsed)
     data = mujoco.MjData(env.sim.model)
     return {

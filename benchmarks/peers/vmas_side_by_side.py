@@ -27,27 +27,14 @@ import argparse
 import json
 import os
 import platform
-import time
-from collections.abc import Callable
 from typing import Any
 
 import numpy as np
 
+from training.bench.timing import time_calls
+
 POOL = 16  # pre-drawn random action batches, cycled
 PAIRS = {"room": "passage", "hallway": "give_way"}
-
-
-def timed(step: Callable[[int], None], seconds: float, warmup: int = 2) -> tuple[int, float]:
-    """Call ``step(k)`` for at least ``seconds`` (and at least 3 calls) after ``warmup``."""
-    for k in range(warmup):
-        step(k)
-    calls, started = 0, time.perf_counter()
-    while True:
-        step(calls)
-        calls += 1
-        elapsed = time.perf_counter() - started
-        if elapsed >= seconds and calls >= 3:
-            return calls, elapsed
 
 
 def ours(name: str, n: int, seconds: float) -> dict[str, float]:
@@ -71,7 +58,7 @@ def ours(name: str, n: int, seconds: float) -> dict[str, float]:
         if len(ended):
             env.reset(ended, starts[rng.integers(0, len(starts), len(ended))])
 
-    calls, elapsed = timed(step, seconds)
+    calls, elapsed = time_calls(step, seconds)
     rate = calls * n / elapsed
     return {"env_steps_per_s": rate, "sim_seconds_per_s": rate * config.control_period}
 
@@ -90,7 +77,7 @@ def vmas(scenario: str, n: int, seconds: float) -> dict[str, float]:
     def step(k: int) -> None:
         env.step(pool[k % POOL])
 
-    calls, elapsed = timed(step, seconds)
+    calls, elapsed = time_calls(step, seconds)
     rate = calls * n / elapsed
     return {"env_steps_per_s": rate, "sim_seconds_per_s": rate * float(env.world.dt)}
 

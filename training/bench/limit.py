@@ -7,25 +7,19 @@ per thread, whole control periods of about 100 steps per call.
 
 from __future__ import annotations
 
-import time
 from collections.abc import Callable
 from typing import Any
 
 import numpy as np
 
 from altruism_mj.bench_scene import BenchScene
+from training.bench.timing import time_calls
 
 
 def _rate(call: Callable[[], Any], steps_per_call: int, seconds: float) -> float:
     """Steps per second of ``call`` over about ``seconds`` (after one warm-up call)."""
-    call()
-    calls, start = 0, time.perf_counter()
-    while True:
-        call()
-        calls += 1
-        elapsed = time.perf_counter() - start
-        if elapsed >= seconds:
-            return calls * steps_per_call / elapsed
+    calls, elapsed = time_calls(lambda _: call(), seconds, warmup=1, min_calls=1)
+    return calls * steps_per_call / elapsed
 
 
 def physics_limit(
