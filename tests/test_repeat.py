@@ -103,6 +103,25 @@ def test_report_numbers_match_the_summary(study):
     assert "Mean actor weight per agent" in report and "w = 1" in report
 
 
+def test_render_shows_the_study_s_typical_run_or_the_one_asked(study, tmp_path):
+    """A repeat study renders like a train run: by default the run nearest the median fitness
+    (not the luckiest), with the run's own altruism block choosing the test game."""
+    from training.run.commands import typical_run
+
+    records = [json.loads(line) for line in (study / "results.jsonl").read_text().splitlines()]
+    typical = typical_run(records)
+    fitness = sorted(r["fitness"] for r in records)
+    median = (fitness[2] + fitness[3]) / 2
+    nearest = min(abs(r["fitness"] - median) for r in records)
+    assert abs(records[typical]["fitness"] - median) == nearest
+    video = tmp_path / "typical.mp4"
+    shown = run_cli("render", str(study), "--out", str(video), "--size", "160x120", "--fps", "5")
+    assert shown.returncode == 0, shown.stderr
+    assert f"of run {typical}:" in shown.stdout and video.stat().st_size > 10_000
+    missing = run_cli("render", str(study), "--run", "6", "--out", str(video))
+    assert missing.returncode == 2 and "finished runs 0..5" in missing.stderr
+
+
 def test_compare_prints_probability_of_improvement(study):
     result = run_cli("compare", str(study), str(study))
     assert result.returncode == 0, result.stderr

@@ -150,7 +150,12 @@ def train_command(args: argparse.Namespace) -> int:
 def evaluate_command(args: argparse.Namespace) -> int:
     """Recompute fitness, floor and altruism from the saved weights; a summary without the
     measures (a folder from before them) gets them added, every other key unchanged."""
-    folder = RunFolder.open(args.run_dir, kind="train")
+    folder = RunFolder.open(args.run_dir)
+    if folder.kind not in ("train", "repeat"):
+        raise RunFolderError(
+            f"{folder.path}: a {folder.kind} folder has no trained weights to render; "
+            "give a train or repeat folder (a tune's best run is DIR/best)"
+        )
     game, exp = folder.game, folder.experiment
     actor = folder.weights()["actor"]
     rollout = game.evaluate(exp, actor)
@@ -187,20 +192,48 @@ def _normal(data: Any) -> Any:
     return json.loads(json.dumps(data))
 
 
-def shown_by_default(summary: dict[str, Any] | None, run: int) -> int:
+def shown_by_default(passed: list[bool], block: dict[str, Any] | None) -> int:
     """The test game ``render`` shows without ``--test``: the first passed game with an
-    altruist (the summary's altruism block, when it is this run's), else the first passed,
-    else 0."""
-    if not summary:
-        return 0
-    passed = summary.get("passed", [[]])
-    passed = passed[run] if run < len(passed) else []
-    block = summary.get("altruism") or {}
-    if block.get("run") == run:
-        for record in block.get("games", []):
-            if record.get("passed") and record.get("altruists"):
-                return int(record["test"])
+    altruist (in the run's altruism block), else the first passed, else 0."""
+    for record in (block or {}).get("games", []):
+        if record.get("passed") and record.get("altruists"):
+            return int(record["test"])
     return next((t for t, ok in enumerate(passed) if ok), 0)
+
+
+def _train_run(folder: RunFolder, requested: int | None) -> tuple[np.ndarray, int, list, dict]:
+    """A train folder's actor of the asked run (default: the best), its passed games and its
+    altruism block (the summary's, when it is this run's)."""
+    actor = folder.weights()["actor"]
+    run = folder.best_run(requested, actor.shape[0])
+    summary = folder.summary() if folder.finished else {}
+    passed = summary.get("passed", [])
+    block = summary.get("altruism") or {}
+    mine = block if block.get("run") == run else {}
+    return actor[run], run, passed[run] if run < len(passed) else [], mine
+
+
+def typical_run(records: list[dict[str, Any]]) -> int:
+    """The run of a repeat study whose fitness is nearest the median (the first such): what a
+    video of "the found genes" should show, rather than the luckiest run."""
+    fitness = np.array([r["fitness"] for r in records])
+    return int(records[int(np.argmin(np.abs(fitness - np.median(fitness))))]["run"])
+
+
+def _repeat_run(folder: RunFolder, requested: int | None) -> tuple[np.ndarray, int, list, dict]:
+    """A repeat study's actor of the asked run (default: :func:`typical_run`), from the runs
+    it has finished."""
+    records = {int(r["run"]): r for r in folder.records()}
+    if not records:
+        raise RunFolderError(f"{folder.path}: the repeat study has no finished run yet")
+    run = typical_run(list(records.values())) if requested is None else requested
+    if run not in records:
+        raise RunFolderError(
+            f"--run {run}: the study has finished runs {min(records)}..{max(records)} "
+            f"({len(records)} of them), not this one"
+        )
+    record = records[run]
+    return folder.run_actor(run), run, record.get("passed", []), record.get("altruism") or {}
 
 
 def render_command(args: argparse.Namespace) -> int:
@@ -208,7 +241,12 @@ def render_command(args: argparse.Namespace) -> int:
     from training.run.video import Options
     from training.run.video import render_test as render
 
-    folder = RunFolder.open(args.run_dir, kind="train")
+    folder = RunFolder.open(args.run_dir)
+    if folder.kind not in ("train", "repeat"):
+        raise RunFolderError(
+            f"{folder.path}: a {folder.kind} folder has no trained weights to render; "
+            "give a train or repeat folder (a tune's best run is DIR/best)"
+        )
     width, height = parse_size(args.size)
     width, height = args.width or width, args.height or height  # the old --width / --height
     check_size(width, height)
@@ -218,11 +256,9 @@ def render_command(args: argparse.Namespace) -> int:
         raise RunFolderError("--also-learned needs --compare selfish")
     if args.fps < 1 or args.fps > 240:
         raise RunFolderError(f"--fps {args.fps} is out of range (1..240)")
-    actor = folder.weights()["actor"]
-    run = folder.best_run(args.run, actor.shape[0])
-    test = args.test
-    if test is None:
-        test = shown_by_default(folder.summary() if folder.finished else None, run)
+    pick = _train_run if folder.kind == "train" else _repeat_run
+    actor, run, passed, block = pick(folder, args.run)
+    test = shown_by_default(passed, block) if args.test is None else args.test
     name = f"test_{test}"
     if args.compare:
         name += f"_{args.compare}" + (f"_{args.agent}" if args.agent else "")
@@ -251,7 +287,7 @@ def render_command(args: argparse.Namespace) -> int:
         strip=strip,
         learned=learned,
     )
-    written = render(folder.game, folder.experiment, actor[run], test, out, options, run)
+    written = render(folder.game, folder.experiment, actor, test, out, options, run)
     panels = 2 if args.compare else 1
     print(
         f"test game {test} of run {run}: {written.frames} frames at {args.fps} fps, "
