@@ -6,6 +6,7 @@ period is a whole number of the finer one, so no game rounds a period silently.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import Any
 
 from altruism_mj.config import setting
@@ -80,3 +81,11 @@ class GameClock:
                 f"max_episode_seconds ({self.max_episode_seconds}) must be a multiple of "
                 f"control_period ({self.control_period})"
             )
+
+
+@dataclass(frozen=True)
+class HierarchicalClock(GameClock):
+    """The clock of a game whose high-level policies decide on a coarser grid than they
+    control, at the SPEC's pace: ``decision_period`` declared once for the games that keep it."""
+
+    decision_period: float = decision_period_setting()

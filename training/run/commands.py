@@ -150,12 +150,7 @@ def train_command(args: argparse.Namespace) -> int:
 def evaluate_command(args: argparse.Namespace) -> int:
     """Recompute fitness, floor and altruism from the saved weights; a summary without the
     measures (a folder from before them) gets them added, every other key unchanged."""
-    folder = RunFolder.open(args.run_dir)
-    if folder.kind not in ("train", "repeat"):
-        raise RunFolderError(
-            f"{folder.path}: a {folder.kind} folder has no trained weights to render; "
-            "give a train or repeat folder (a tune's best run is DIR/best)"
-        )
+    folder = RunFolder.open(args.run_dir, kind="train")
     game, exp = folder.game, folder.experiment
     actor = folder.weights()["actor"]
     rollout = game.evaluate(exp, actor)

@@ -72,7 +72,7 @@ import numpy as np
 from altruism_mj.config import setting
 from altruism_mj.contract import GameStep, PlanarAction
 from altruism_mj.errors import ModelError
-from altruism_mj.games.clock import GameClock, decision_period_setting, seconds
+from altruism_mj.games.clock import HierarchicalClock, seconds
 from altruism_mj.games.lockstep import PlanarLockstep
 from altruism_mj.robots import planar_robot
 from altruism_mj.scene import build_scene
@@ -91,12 +91,11 @@ CRASH_PARK = np.stack([1.0 + 2.0 * np.arange(N_ROBOTS), np.full(N_ROBOTS, -1.0)]
 
 
 @dataclass(frozen=True)
-class RoomConfig(GameClock):
+class RoomConfig(HierarchicalClock):
     """Physics, geometry and payoffs of Leaving a Room. Defaults are the quick scale."""
 
     timestep: float = seconds(0.02, "physics timestep, s")
     control_period: float = seconds(0.2, "seconds a command is held (a multiple of timestep)")
-    decision_period: float = decision_period_setting()
     max_episode_seconds: float = seconds(80.0, "episode time limit, s (SPEC: 80)")
     door_width: float = setting(
         1.0, "width of the door gap, m (assumed; a robot is 0.3 m wide)", lo=0.31, hi=9.0

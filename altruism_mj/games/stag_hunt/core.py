@@ -61,7 +61,7 @@ import numpy as np
 from altruism_mj.config import setting
 from altruism_mj.contract import GameStep, Policy
 from altruism_mj.errors import ModelError
-from altruism_mj.games.clock import GameClock, decision_period_setting, seconds
+from altruism_mj.games.clock import HierarchicalClock, seconds
 from altruism_mj.games.lockstep import PlanarLockstep
 from altruism_mj.robots import PLANAR_INTERFACE, planar_robot
 from altruism_mj.scene import AGENT_COLORS, build_scene
@@ -76,12 +76,11 @@ INDIVIDUAL_TERMS = ("stag_share", "lone_hunter", "berries")
 
 
 @dataclass(frozen=True)
-class StagHuntConfig(GameClock):
+class StagHuntConfig(HierarchicalClock):
     """Physics, layout and payoffs of the stag hunt. Defaults are the quick scale."""
 
     timestep: float = seconds(0.05, "physics timestep, s")
     control_period: float = seconds(0.5, "seconds a heading is held (a multiple of timestep)")
-    decision_period: float = decision_period_setting()
     max_episode_seconds: float = seconds(30.0, "episode time limit, s (SPEC: 30)")
     field_size: float = setting(50.0, "the field spans [0, field_size] in x and y, m (SPEC: 50)")
     speed: float = setting(4.0, "agents' travel speed, m/s", lo=0.0, lo_open=True)
