@@ -56,7 +56,7 @@ reproduce: setup
 	if [ -f $(REPRO)/reproduce.json ]; then $(BIN)/altruism-mj reproduce $(GAME) --resume $(REPRO); \
 	else $(BIN)/altruism-mj reproduce $(GAME) --scale $(SCALE) --out $(REPRO); fi
 	rm -rf docs/reproduction/$(GAME) && mkdir -p docs/reproduction/$(GAME)
-	cp $(REPRO)/figures/*.png $(REPRO)/reproduction.json $(REPRO)/reproduce.json $(REPRO)/stages.json docs/reproduction/$(GAME)/
+	cp $(REPRO)/figures/*.png $(REPRO)/figures/*.mp4 $(REPRO)/reproduction.json $(REPRO)/reproduce.json $(REPRO)/stages.json docs/reproduction/$(GAME)/
 	sed "s#(figures/#($(GAME)/#g" $(REPRO)/reproduction.md > docs/reproduction/$(GAME).md
 
 # The README gallery: each game trained at quick scale (seed 0), its default test game (a passed

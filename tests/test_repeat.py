@@ -106,7 +106,7 @@ def test_report_numbers_match_the_summary(study):
 def test_render_shows_the_study_s_typical_run_or_the_one_asked(study, tmp_path):
     """A repeat study renders like a train run: by default the run nearest the median fitness
     (not the luckiest), with the run's own altruism block choosing the test game."""
-    from training.run.commands import typical_run
+    from training.run.video import typical_run
 
     records = [json.loads(line) for line in (study / "results.jsonl").read_text().splitlines()]
     typical = typical_run(records)

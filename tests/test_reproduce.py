@@ -148,6 +148,10 @@ def _check_images(folder: Path) -> None:
         assert data[:8] == b"\x89PNG\r\n\x1a\n" and data[12:16] == b"IHDR", link
         width, height = struct.unpack(">II", data[16:24])
         assert width > 100 and height > 100, link
+    videos = re.findall(r"\]\(([^)]+\.mp4)\)", md)
+    assert len(videos) == 1  # the found genes' typical run, beside its selfish counterfactual
+    data = (folder / videos[0]).read_bytes()
+    assert data[4:8] == b"ftyp" and len(data) > 10_000, videos[0]
 
 
 def test_every_number_in_the_document_is_the_jsons(done: Path) -> None:

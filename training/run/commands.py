@@ -187,15 +187,6 @@ def _normal(data: Any) -> Any:
     return json.loads(json.dumps(data))
 
 
-def shown_by_default(passed: list[bool], block: dict[str, Any] | None) -> int:
-    """The test game ``render`` shows without ``--test``: the first passed game with an
-    altruist (in the run's altruism block), else the first passed, else 0."""
-    for record in (block or {}).get("games", []):
-        if record.get("passed") and record.get("altruists"):
-            return int(record["test"])
-    return next((t for t, ok in enumerate(passed) if ok), 0)
-
-
 def _train_run(folder: RunFolder, requested: int | None) -> tuple[np.ndarray, int, list, dict]:
     """A train folder's actor of the asked run (default: the best), its passed games and its
     altruism block (the summary's, when it is this run's)."""
@@ -208,16 +199,11 @@ def _train_run(folder: RunFolder, requested: int | None) -> tuple[np.ndarray, in
     return actor[run], run, passed[run] if run < len(passed) else [], mine
 
 
-def typical_run(records: list[dict[str, Any]]) -> int:
-    """The run of a repeat study whose fitness is nearest the median (the first such): what a
-    video of "the found genes" should show, rather than the luckiest run."""
-    fitness = np.array([r["fitness"] for r in records])
-    return int(records[int(np.argmin(np.abs(fitness - np.median(fitness))))]["run"])
-
-
 def _repeat_run(folder: RunFolder, requested: int | None) -> tuple[np.ndarray, int, list, dict]:
     """A repeat study's actor of the asked run (default: :func:`typical_run`), from the runs
     it has finished."""
+    from training.run.video import typical_run
+
     records = {int(r["run"]): r for r in folder.records()}
     if not records:
         raise RunFolderError(f"{folder.path}: the repeat study has no finished run yet")
@@ -233,7 +219,7 @@ def _repeat_run(folder: RunFolder, requested: int | None) -> tuple[np.ndarray, i
 
 def render_command(args: argparse.Namespace) -> int:
     from altruism_mj.video import check_size, parse_size
-    from training.run.video import Options
+    from training.run.video import Options, shown_by_default
     from training.run.video import render_test as render
 
     folder = RunFolder.open(args.run_dir)

@@ -61,6 +61,22 @@ class Options:
     learned: Path | None = None  # with compare: also the learned panel alone, as this MP4
 
 
+def shown_by_default(passed: list[bool], block: dict[str, Any] | None) -> int:
+    """The test game ``render`` shows without ``--test``: the first passed game with an
+    altruist (in the run's altruism block), else the first passed, else 0."""
+    for record in (block or {}).get("games", []):
+        if record.get("passed") and record.get("altruists"):
+            return int(record["test"])
+    return next((t for t, ok in enumerate(passed) if ok), 0)
+
+
+def typical_run(records: list[dict[str, Any]]) -> int:
+    """The run of a repeat study whose fitness is nearest the median (the first such): what a
+    video of "the found genes" should show, rather than the luckiest run."""
+    fitness = np.array([r["fitness"] for r in records])
+    return int(records[int(np.argmin(np.abs(fitness - np.median(fitness))))]["run"])
+
+
 def _selfish(game: GameLearning, spec: GameSpec[Any], exp: Any, n: int) -> Policy:
     """The selfish counterpart the altruism measures use (:func:`measure_altruism`)."""
     if game.selfish is not None:

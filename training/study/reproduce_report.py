@@ -11,6 +11,7 @@ are drawn from the same record, atomically, into ``figures/``.
 from __future__ import annotations
 
 import json
+import math
 from pathlib import Path
 from typing import Any
 
@@ -24,6 +25,7 @@ from training.study import reproduce as R
 from training.study import reproduce_analysis as A
 
 FIGURES = "figures"
+VIDEO = "found_typical.mp4"
 NOT_AVAILABLE = "not available"
 
 
@@ -315,7 +317,53 @@ def draw_figures(path: Path, data: dict[str, Any]) -> dict[str, str]:
     return {k: f"{FIGURES}/{v}" for k, v in files.items()}
 
 
+def render_found(path: Path, data: dict[str, Any]) -> dict[str, Any] | None:
+    """A video of the found genes' typical run (fitness nearest the median) on the test game
+    ``render`` shows by default, beside every agent's selfish counterfactual where the game
+    has one: what the numbers above look like. None for a game that cannot be rendered."""
+    from training.run.video import Options, render_test, shown_by_default, typical_run
+
+    study = RunFolder.open(path / data["studies"][data["found"]]["folder"], kind="repeat")
+    game = study.game
+    spec = game.game_spec()
+    if game.replay is None or spec is None:
+        return None
+    records = {int(r["run"]): r for r in study.records()}
+    run = typical_run(list(records.values()))
+    record = records[run]
+    test = shown_by_default(record.get("passed", []), record.get("altruism"))
+    beside = game.selfish is not None or spec.selfish is not None
+    exp = study.experiment
+    # long games play faster: 80 s episodes at 2x, the stag hunt's 30 s at 1x
+    speed = float(max(1, math.ceil(float(exp.game.max_episode_seconds) / 40)))
+    options = Options(size=(640, 360), fps=20, compare="selfish" if beside else None, speed=speed)
+    written = render_test(
+        game, exp, study.run_actor(run), test, path / FIGURES / VIDEO, options, run
+    )
+    return {
+        "file": f"{FIGURES}/{VIDEO}",
+        "run": run,
+        "test": test,
+        "fitness": float(record["fitness"]),
+        "selfish_beside": beside,
+        "speed": speed,
+        "frames": written.frames,
+    }
+
+
 # --- sections ------------------------------------------------------------------------------------
+
+
+def _video_text(video: dict[str, Any] | None) -> list[str]:
+    if not video:
+        return []
+    beside = " beside every agent's selfish counterfactual" if video["selfish_beside"] else ""
+    return [
+        f"Video: [run {video['run']} on test game {video['test']}]({video['file']}), the run "
+        f"whose fitness ({video['fitness']:.4f}) is nearest the median, learned{beside}, at "
+        f"{video['speed']:g}x speed (`altruism-mj render STUDY --test {video['test']} "
+        "--compare selfish`)."
+    ]
 
 
 def _provenance(*stages: dict[str, Any] | None) -> dict[str, Any]:
@@ -543,6 +591,7 @@ def build_sections(data: dict[str, Any], figures: dict[str, str]) -> list[dict[s
             "text": [
                 f"IQR interpolation: {found['stats']['iqr_interpolation']}; IQM CI method: "
                 f"{found['stats']['iqm_ci95_method']}.",
+                *_video_text(data.get("video")),
             ],
             "figures": [{"file": figures["histogram"], "caption": "fitness histogram"}],
             "tables": [
@@ -845,6 +894,7 @@ def write_reproduction(rep: R.Reproduction, found: dict[str, float]) -> Path:
     data = build_record(rep, found)
     figures = draw_figures(rep.path, data)
     data["figures"] = figures
+    data["video"] = render_found(rep.path, data)
     data["sections"] = build_sections(data, figures)
     write_json(rep.path / R.RESULT_JSON, data)
     md = rep.path / R.RESULT_MD
