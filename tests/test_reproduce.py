@@ -171,6 +171,29 @@ def test_a_second_resume_does_nothing(done: Path) -> None:
     assert after == before
 
 
+def test_redraw_writes_the_same_document_from_the_run_folders(done: Path, tmp_path: Path) -> None:
+    """--redraw trains nothing: the studies stay byte-identical, the JSON is the same but for
+    the session it adds, and the document still reads every number from it."""
+    import shutil
+
+    copy = tmp_path / "copy"
+    shutil.copytree(done, copy)
+    studies = {p: p.read_bytes() for p in (copy / "studies").rglob("*") if p.is_file()}
+    (copy / "reproduction.md").write_text("stale")
+    result = _cli("reproduce", "hallway", "--resume", str(copy), "--redraw")
+    assert result.returncode == 0, result.stderr[-3000:]
+    assert (copy / "reproduction.md").read_text() != "stale"
+    assert {p: p.read_bytes() for p in (copy / "studies").rglob("*") if p.is_file()} == studies
+    again = json.loads((copy / "reproduction.json").read_text())
+    whole = json.loads((done / "reproduction.json").read_text())
+    assert _stable(again) == _stable(whole)
+    assert len(again["provenance"]["sessions"]) == len(whole["provenance"]["sessions"]) + 1
+    _check_document(copy)
+    _check_images(copy)
+    refused = _cli("reproduce", "hallway", "--redraw")
+    assert refused.returncode == 2 and "--redraw needs --resume DIR" in refused.stderr
+
+
 def _kill_when(proc: subprocess.Popen, ready: Any) -> None:
     deadline = time.monotonic() + 120
     while not ready():

@@ -234,6 +234,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int, default=None, help="root seed of every part (default 0)")
     p.add_argument("--out", help="folder to write (default: runs/reproduce-<game>-<time>)")
     p.add_argument("--resume", help="continue the reproduction in this folder")
+    p.add_argument(
+        "--redraw",
+        action="store_true",
+        help="with --resume of a finished folder: write its JSON, figures, video and "
+        "reproduction.md again from its run folders (no training)",
+    )
     _executor_args(p)
 
     p = sub.add_parser(

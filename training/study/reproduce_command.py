@@ -39,10 +39,15 @@ def run_reproduction(rep: Reproduction, executor: Executor, progress: bool = Tru
 
 def reproduce_command(args: argparse.Namespace) -> int:
     """CLI entry: a new reproduction folder (``--scale``) or ``--resume DIR``."""
+    if args.redraw and not args.resume:
+        raise ConfigError("--redraw needs --resume DIR (a finished reproduction)")
     if args.resume:
         rep = open_reproduction(args.resume, args)
-        if finished(rep):
-            print(f"reproduction already finished: {rep.path} (nothing to do)")
+        if finished(rep) and not args.redraw:
+            print(
+                f"reproduction already finished: {rep.path} (nothing to do; --redraw writes "
+                "its document again)"
+            )
             return 0
     else:
         if args.scale is None:
