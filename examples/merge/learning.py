@@ -17,26 +17,18 @@ transition for its learner (V(s') = 0), and it learns nothing more until the nex
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from altruism_mj.config import setting
-from altruism_mj.contract import Policy
 from examples.merge.core import AGENTS, FORCE_LIMIT, MergeBatch, MergeConfig
 from examples.merge.testset import MERGE_VERSION, merge_tests
 from training.config import GAConfig, RepeatConfig, TrainConfig
-from training.learners.flat_trainer import (
-    FlatRollout,
-    FlatTask,
-    greedy_flat_policy,
-    play_greedy,
-    train_flat,
-)
+from training.learners.flat_trainer import FlatGame, FlatRollout, FlatTask
 from training.learners.fuzzy import FuzzyGrid
 from training.learners.settings import FACLSettings
-from training.learners.trained import TrainedBatch, fitness
+from training.learners.trained import fitness
 
 GENES = ("gamma_ada", "gamma_bo", "w", "sigma")
 N_INPUTS = 4
@@ -113,40 +105,16 @@ def task(exp: MergeExperiment) -> FlatTask[MergeBatch]:
     )
 
 
-def train(
-    exp: MergeExperiment,
-    genes: Sequence[dict[str, float]],
-    seeds: Sequence[np.random.SeedSequence],
-    progress: Callable[[int], None] | None = None,
-) -> TrainedBatch:
-    """Train ``len(genes)`` runs in one batch, each for ``exp.train.episodes`` episodes.
-
-    ``progress`` is called with the number of episodes finished since its last call.
-    """
-    return train_flat(task(exp), genes, seeds, progress)
-
-
 #: greedy test games of every run (``passed``: both finished, no collision;
 #: ``outcome["collided"]``: the two collided)
 MergeRollout = FlatRollout
 
 
-def greedy_policy(exp: MergeExperiment, actor: np.ndarray) -> Policy:
-    """The noise-free ``policy(env)`` of ``actor`` (n_envs, 2, n_rules), one row per env."""
-    return greedy_flat_policy(task(exp), actor)
-
-
-def evaluate(
-    exp: MergeExperiment, actor: np.ndarray, record: bool = False, tests: np.ndarray | None = None
-) -> FlatRollout:
-    """Play every test game greedily (no noise) for every run in ``actor`` (runs, 2, n_rules)."""
-    starts = merge_tests(exp.test_version) if tests is None else np.asarray(tests, dtype=float)
-    return play_greedy(task(exp), actor, starts, record)
-
-
-def replay(exp: MergeExperiment, rollout: FlatRollout, test: int, run: int = 0):
-    """The model, frame times and per-frame qpos of one recorded test game, for rendering."""
-    return MergeBatch(1, exp.game).replay(rollout.time, rollout.position[run, test])
+_FLAT = FlatGame(task, merge_tests)
+train = _FLAT.train
+greedy_policy = _FLAT.greedy_policy
+evaluate = _FLAT.evaluate
+replay = _FLAT.replay
 
 
 __all__ = [

@@ -310,3 +310,62 @@ def play_greedy(
         outcome={k: v.reshape(*per_test, *v.shape[1:]) for k, v in played.outcome.items()},
         **traces,
     )
+
+
+class FlatGameExperiment(FlatExperiment, Protocol):
+    """A flat game's experiment: the trainer's part and the test set's version."""
+
+    @property
+    def test_version(self) -> int: ...
+
+
+class ReplayCore(Protocol):
+    """A core that replays recorded positions for rendering (a ``SliderLockstep``)."""
+
+    def replay(
+        self, time: np.ndarray, position: np.ndarray
+    ) -> tuple[Any, np.ndarray, np.ndarray]: ...
+
+
+E = TypeVar("E", bound=FlatGameExperiment)
+
+
+@dataclass(frozen=True)
+class FlatGame(Generic[E]):
+    """The calls a flat game's learning module exports (``train``, ``greedy_policy``,
+    ``evaluate``, ``replay``), made from its ``task`` and its test set: they are the same
+    adaptors of this module for every flat game, so a game binds them instead of writing them
+    (``train = FlatGame(task, hallway_tests).train``, ...)."""
+
+    task: Callable[[E], FlatTask[Any]]
+    tests: Callable[[int], np.ndarray]  # the fixed test set of a version
+
+    def train(
+        self,
+        exp: E,
+        genes: Sequence[dict[str, float]],
+        seeds: Sequence[np.random.SeedSequence],
+        progress: Callable[[int], None] | None = None,
+    ) -> TrainedBatch:
+        """Train ``len(genes)`` runs in one batch, each for ``exp.train.episodes`` episodes;
+        ``progress`` is called with the number of episodes finished since its last call."""
+        return train_flat(self.task(exp), genes, seeds, progress)
+
+    def greedy_policy(self, exp: E, actor: np.ndarray) -> Policy:
+        """The noise-free ``policy(env)`` of ``actor`` (n_envs, agents, n_rules)."""
+        return greedy_flat_policy(self.task(exp), actor)
+
+    def evaluate(
+        self, exp: E, actor: np.ndarray, record: bool = False, tests: np.ndarray | None = None
+    ) -> FlatRollout:
+        """Play every test game greedily (no noise) for every run in ``actor``
+        (runs, agents, n_rules); ``tests`` replaces the experiment's test set."""
+        starts = self.tests(exp.test_version) if tests is None else np.asarray(tests, float)
+        return play_greedy(self.task(exp), actor, starts, record)
+
+    def replay(
+        self, exp: E, rollout: FlatRollout, test: int, run: int = 0
+    ) -> tuple[Any, np.ndarray, np.ndarray]:
+        """The model, frame times and per-frame qpos of one recorded test game."""
+        core = cast(ReplayCore, self.task(exp).core(1, exp.game))
+        return core.replay(rollout.time, rollout.position[run, test])

@@ -10,26 +10,15 @@ policy, the test games and their replay.
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
-import numpy as np
-
 from altruism_mj.config import setting
-from altruism_mj.contract import Policy
 from altruism_mj.games.hallway import HallwayBatch, HallwayConfig
 from altruism_mj.games.hallway.testset import HALLWAY_VERSION, hallway_tests
 from training.config import GAConfig, RepeatConfig, TrainConfig
-from training.learners.flat_trainer import (
-    FlatRollout,
-    FlatTask,
-    greedy_flat_policy,
-    play_greedy,
-    train_flat,
-)
+from training.learners.flat_trainer import FlatGame, FlatRollout, FlatTask
 from training.learners.fuzzy import FuzzyGrid
 from training.learners.settings import FACLSettings
-from training.learners.trained import TrainedBatch
 
 GENES = ("gamma_sharon", "gamma_diana", "w", "sigma")
 
@@ -101,39 +90,15 @@ def task(exp: HallwayExperiment) -> FlatTask[HallwayBatch]:
     )
 
 
-def train(
-    exp: HallwayExperiment,
-    genes: Sequence[dict[str, float]],
-    seeds: Sequence[np.random.SeedSequence],
-    progress: Callable[[int], None] | None = None,
-) -> TrainedBatch:
-    """Train ``len(genes)`` runs in one batch, each for ``exp.train.episodes`` episodes.
-
-    ``progress`` is called with the number of episodes finished since its last call.
-    """
-    return train_flat(task(exp), genes, seeds, progress)
-
-
 #: greedy test games of every run (``passed``: finished together)
 HallwayRollout = FlatRollout
 
 
-def greedy_policy(exp: HallwayExperiment, actor: np.ndarray) -> Policy:
-    """The noise-free ``policy(env)`` of ``actor`` (n_envs, 2, n_rules), one row per env."""
-    return greedy_flat_policy(task(exp), actor)
-
-
-def evaluate(
-    exp: HallwayExperiment, actor: np.ndarray, record: bool = False, tests: np.ndarray | None = None
-) -> FlatRollout:
-    """Play every test game greedily (no noise) for every run in ``actor`` (runs, 2, n_rules)."""
-    starts = hallway_tests(exp.test_version) if tests is None else np.asarray(tests, dtype=float)
-    return play_greedy(task(exp), actor, starts, record)
-
-
-def replay(exp: HallwayExperiment, rollout: FlatRollout, test: int, run: int = 0):
-    """The model and per-step qpos of one recorded test game, for rendering."""
-    return HallwayBatch(1, exp.game).replay(rollout.time, rollout.position[run, test])
+_FLAT = FlatGame(task, hallway_tests)
+train = _FLAT.train
+greedy_policy = _FLAT.greedy_policy
+evaluate = _FLAT.evaluate
+replay = _FLAT.replay
 
 
 #: the experiment type of this game (``GameLearning.from_module`` reads it)
