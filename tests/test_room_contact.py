@@ -199,22 +199,50 @@ def test_nothing_tunnels_under_all_go_at_the_configured_timestep():
         _check_no_tunnelling(env, hulls, inside)
 
 
-def test_all_go_fails_every_test_game_and_polite_passes_every_one():
-    starts = room_contact_tests()
-    selfish = play(RC.RoomContactBatch, CONFIG, starts, RC.all_go(CONFIG), nthread=1)
-    kind = play(RC.RoomContactBatch, CONFIG, starts, RC.polite_policy(CONFIG), nthread=1)
+def _check_certificate(starts, selfish, kind, counts, path=""):
+    """All-go fails every game, polite passes every one, and the faster-is-slower ratio of
+    ``path`` recorded in the file is the one these games give."""
     assert selfish.success.sum() == 0
     assert kind.success.sum() == len(starts)
     jam = selfish.outcome["robots_out"] < 5
     assert (jam | (selfish.outcome["damage"] >= CONFIG.damage_threshold)).all()
     assert (kind.outcome["damage"] < CONFIG.damage_threshold).all()
-    # the faster-is-slower ratio recorded in the file is the one these games give
     ratio = selfish.outcome["evacuation_time"].mean() / kind.outcome["evacuation_time"].mean()
-    counts = json.loads(testsets.testset_path(_HERE, "room_contact", 1).read_text())[
-        "certification"
-    ]
-    assert ratio == pytest.approx(counts["counts"]["faster_is_slower_ratio"], abs=1e-3)
+    assert ratio == pytest.approx(counts[f"faster_is_slower_ratio{path}"], abs=1e-3)
     assert ratio > 1.0
+
+
+def _counts(version):
+    data = json.loads(testsets.testset_path(_HERE, "room_contact", version).read_text())
+    return data["certification"]["counts"]
+
+
+@pytest.mark.parametrize("version", [1, 2])
+def test_all_go_fails_every_test_game_and_polite_passes_every_one(version):
+    starts = room_contact_tests(version)
+    selfish = play(RC.RoomContactBatch, CONFIG, starts, RC.all_go(CONFIG), nthread=1)
+    kind = play(RC.RoomContactBatch, CONFIG, starts, RC.polite_policy(CONFIG), nthread=1)
+    _check_certificate(starts, selfish, kind, _counts(version))
+
+
+def test_v2_is_certified_along_the_learned_go_llp_it_records_too():
+    """Test set v2 holds for the learner's go LLP as well: along the LLP recorded in the file
+    (replayed by the benchmark alone), all-go fails every game and polite passes every one."""
+    from altruism_mj.games.room import go_along, polite
+    from altruism_mj.games.room_contact.testset import recorded_go, recorded_llp
+
+    assert recorded_llp(1) is None  # v1: the scripted path only
+    go = recorded_go(recorded_llp(2))
+    starts = room_contact_tests(2)
+    selfish = play(RC.RoomContactBatch, CONFIG, starts, go_along(go), nthread=1)
+    kind = play(RC.RoomContactBatch, CONFIG, starts, polite(1.0, steer=go), nthread=1)
+    _check_certificate(starts, selfish, kind, _counts(2), "_llp")
+
+
+def test_v1_regenerates_identically():
+    from altruism_mj.games.room_contact.testset import generate_room_contact
+
+    assert generate_room_contact(version=1) == room_contact_tests(1).tolist()
 
 
 def test_terms_and_outcomes_add_up_over_a_game():

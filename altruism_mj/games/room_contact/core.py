@@ -39,6 +39,10 @@ the contact model and the rules:
   :func:`door_line_heading`, the room's own :func:`~altruism_mj.games.room.go_along` and
   :func:`~altruism_mj.games.room.polite`.
 
+The scene is mirror-symmetric about the door's axis x = 5: :func:`fold_x`, :func:`unfold_heading`
+and :func:`mirrored` fold it, for the learned go LLP (trained on the folded room, played on
+both halves; test set v2 records it, ``testset.recorded_go``).
+
 Observations are the room's: each robot's 5 signed distances
 (:func:`altruism_mj.games.room.signed_distances`). ``docs/room_contact.md`` has the parameters,
 their tuning and the measured faster-is-slower effect.
@@ -46,6 +50,7 @@ their tuning and the measured faster-is-slower effect.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from functools import partial
 
@@ -184,6 +189,31 @@ def door_line_heading(xy: np.ndarray, lookahead: float = 0.6) -> np.ndarray:
     return np.arctan2(np.full(xy.shape[:-1], lookahead), DOOR[0] - xy[..., 0])
 
 
+def fold_x(xy: np.ndarray, axis: float = DOOR[0]) -> np.ndarray:
+    """Positions (..., 2) folded onto the west half about the door's axis x = ``axis``: the
+    scene is mirror-symmetric about it, so a go LLP learned on one half steers both."""
+    folded = np.array(xy, dtype=np.float64, copy=True)
+    folded[..., 0] = axis - np.abs(folded[..., 0] - axis)
+    return folded
+
+
+def unfold_heading(heading: np.ndarray, xy: np.ndarray, axis: float = DOOR[0]) -> np.ndarray:
+    """Headings (...) chosen at the folded positions of ``xy`` (..., 2), back in the world:
+    mirrored (pi - heading) for robots east of the axis."""
+    return np.where(xy[..., 0] > axis, np.pi - heading, heading)
+
+
+def mirrored(
+    steer: Callable[[np.ndarray], np.ndarray], axis: float = DOOR[0]
+) -> Callable[[np.ndarray], np.ndarray]:
+    """``steer(xy) -> heading`` of a path defined on the west half, mirrored onto the east."""
+
+    def heading(xy: np.ndarray) -> np.ndarray:
+        return unfold_heading(steer(fold_x(xy, axis)), xy, axis)
+
+    return heading
+
+
 @dataclass
 class RoomContactStep(GameStep):
     """One control step: time and damage costs every step, the exit rewards when the game
@@ -280,6 +310,14 @@ class RoomContactBatch(PlanarLockstep):
         pair = np.linalg.norm(sensordata[..., self._pair_columns], axis=-1) * dt  # (n, s, 10)
         wall = np.linalg.norm(sensordata[..., self._wall_columns], axis=-1).sum(-1) * dt
         return pair @ self._pair_robots, wall
+
+    def drive(self, heading: np.ndarray, go: np.ndarray, ids: np.ndarray | None = None) -> None:
+        """Pure locomotion, no rules (no exits, parking or contact measurement): one control
+        period of robots with ``go`` (n_envs, 5) along ``heading``, as the room's
+        :meth:`~altruism_mj.games.room.RoomBatch.drive`; for training the go LLP."""
+        speed = self.config.speed * np.asarray(go, dtype=bool)
+        self.driver.apply(np.asarray(heading, dtype=np.float64), speed)
+        self.sim.step(ids)
 
     def move(
         self, heading: np.ndarray, go: np.ndarray, ids: np.ndarray | None = None
@@ -441,5 +479,6 @@ def polite_policy(config: RoomContactConfig):
 __all__ = [
     "AGENTS", "DOOR", "EXIT_Y", "INDIVIDUAL_TERMS", "N_ROBOTS", "PAIRS", "REWARD_TERMS", "ROOM",
     "RoomContactBatch", "RoomContactConfig", "RoomContactStep", "all_go", "build_model",
-    "door_line_heading", "polite_policy", "random_action", "steer",
+    "door_line_heading", "fold_x", "mirrored", "polite_policy", "random_action", "steer",
+    "unfold_heading",
 ]  # fmt: skip

@@ -25,6 +25,7 @@ import argparse
 import hashlib
 import json
 import time
+from collections.abc import Callable
 from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 from typing import Any
@@ -42,6 +43,7 @@ from altruism_mj.games.room.testset import (
 )
 from altruism_mj.testsets import testset_path
 from training.games.room import learning
+from training.learners.hierarchical import LowLevelPolicies
 
 QUICK = "configs/room/quick.toml"
 _SETS = Path(room_testset.__file__).resolve().parent
@@ -53,10 +55,14 @@ LLP_TOLERANCE = 1e-9
 
 def llp_table(exp: learning.RoomExperiment) -> dict[str, Any]:
     """The experiment's go LLP as the JSON table the test-set file records (``go_llp``)."""
-    llps = learning.low_level_policies(exp)
+    return llps_table(learning.low_level_policies(exp))
+
+
+def llps_table(llps: LowLevelPolicies, which: int = learning.GO_LLP) -> dict[str, Any]:
+    """LLP ``which`` of ``llps`` as a ``go_llp`` table (any game's heading LLP over (x, y))."""
     grid = llps.grid
-    actor = [float(v) for v in llps.actor[learning.GO_LLP]]
-    centre = float(llps.centre[learning.GO_LLP])
+    actor = [float(v) for v in llps.actor[which]]
+    centre = float(llps.centre[which])
     table: dict[str, Any] = {
         "ranges": [[float(a), float(b)] for a, b in zip(grid.lo, grid.hi, strict=True)],
         "mfs": [int(k) for k in grid.counts],
@@ -86,8 +92,14 @@ def llp_steer(exp: learning.RoomExperiment) -> Steer:
 def same_headings(exp: learning.RoomExperiment, table: dict[str, Any], n: int = 200_000) -> bool:
     """Whether the recorded table steers bit for bit as the learning side's LLP, on ``n``
     seeded points over and around the room (the clipped shoulders included)."""
+    return steers_alike(recorded_steer(table), llp_steer(exp), n)
+
+
+def steers_alike(a: Steer, b: Steer, n: int = 200_000) -> bool:
+    """Whether two go paths give bit-identical headings on ``n`` seeded points over and around
+    the room (the clipped shoulders included)."""
     xy = np.random.default_rng(0).uniform(-1.0, 12.0, size=(n // 5, 5, 2))
-    return bool(np.array_equal(recorded_steer(table)(xy), llp_steer(exp)(xy)))
+    return bool(np.array_equal(a(xy), b(xy)))
 
 
 def certify(
@@ -133,9 +145,11 @@ def certified_for(exp: learning.RoomExperiment, version: int | None = None) -> b
     version = exp.test_version if version is None else version
     path = testset_path(_SETS, "room", version)
     recorded = json.loads(path.read_text()).get("certification", {}).get("go_llp")
-    if recorded is None:
-        return False
-    table = llp_table(exp)
+    return recorded is not None and same_llp(recorded, llp_table(exp))
+
+
+def same_llp(recorded: dict[str, Any], table: dict[str, Any]) -> bool:
+    """Whether a recorded ``go_llp`` table is the LLP of ``table`` (:func:`llps_table`)."""
     if recorded["sha256"] == table["sha256"]:
         return True
     # The LLP's training sums in an order that can differ between CPUs and numpy builds, so
@@ -182,27 +196,51 @@ def floor(exp: learning.RoomExperiment, version: int | None = None) -> Floor:
     return Floor(exp.test_version, passed.shape[-1], int(passed.sum()), certified_for(exp))
 
 
-def main(argv: list[str] | None = None) -> None:
+def certify_main(
+    argv: list[str] | None,
+    description: str,
+    experiment: type,
+    quick: str,
+    write: Callable[[Any, int], Path],
+    counts: Callable[[Any], tuple[int, dict[str, Any]]],
+    floors: Callable[[Any, int], list[dict[str, Any]]],
+) -> None:
+    """``python -m training.games.<room game>.certify [--config] [--set] [--write] [--version]``:
+    certify (and with ``--write`` write) a test set, then print the floors; shared by the
+    room's and the contact room's certification."""
     from training.config import load_experiment
 
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--config", default=QUICK)
+    parser = argparse.ArgumentParser(description=description)
+    parser.add_argument("--config", default=quick)
     parser.add_argument("--set", action="append", default=[], help="config override a.b=v")
-    parser.add_argument("--write", action="store_true", help="write room_v<version>.json")
+    parser.add_argument("--write", action="store_true", help="write the set's JSON file")
     parser.add_argument("--version", type=int, default=2)
     args = parser.parse_args(argv)
-    exp = load_experiment(learning.RoomExperiment, args.config, args.set)
+    exp: Any = load_experiment(experiment, args.config, args.set)
     start = time.perf_counter()
     if args.write:
         path = write(exp, args.version)
-        counts = json.loads(path.read_text())["certification"]["counts"]
-        print(f"wrote {path}: {json.dumps(counts)}")
+        written = json.loads(path.read_text())["certification"]["counts"]
+        print(f"wrote {path}: {json.dumps(written)}")
     else:
-        starts, record = certify(exp)
-        print(json.dumps(record["counts"]), f"{len(starts)} games")
-    for version in (1, args.version):
-        print(json.dumps(floor(exp, version).to_dict()))
+        games, found = counts(exp)
+        print(json.dumps(found), f"{games} games")
+    for record in floors(exp, args.version):
+        print(json.dumps(record))
     print(f"{time.perf_counter() - start:.1f} s")
+
+
+def main(argv: list[str] | None = None) -> None:
+    def counts(exp: learning.RoomExperiment) -> tuple[int, dict[str, Any]]:
+        starts, record = certify(exp)
+        return len(starts), record["counts"]
+
+    def floors(exp: learning.RoomExperiment, version: int) -> list[dict[str, Any]]:
+        return [floor(exp, v).to_dict() for v in (1, version)]
+
+    certify_main(
+        argv, __doc__.splitlines()[0], learning.RoomExperiment, QUICK, write, counts, floors
+    )
 
 
 if __name__ == "__main__":

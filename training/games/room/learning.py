@@ -33,6 +33,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
+from typing import Any
 
 import numpy as np
 
@@ -116,11 +117,15 @@ class RoomExperiment(
 class SoloMover:
     """The LLP trainer's mover: robot r0 alone in each room, the other four parked outside.
 
-    A thin adapter over :meth:`RoomBatch.drive` (pure locomotion: walls collide, no rules).
+    A thin adapter over :meth:`RoomBatch.drive` (pure locomotion: walls collide, no rules);
+    ``core`` is any room-like batch with the room's ``reset``, ``agent_xy`` and ``drive`` (the
+    contact room trains its go LLP with its own).
     """
 
-    def __init__(self, n_envs: int, game: RoomConfig, nthread: int = 0):
-        self.env = RoomBatch(n_envs, game, nthread=nthread)
+    def __init__(
+        self, n_envs: int, game: Any, nthread: int = 0, core: Callable[..., Any] = RoomBatch
+    ):
+        self.env = core(n_envs, game, nthread=nthread)
         self.n_envs = n_envs
 
     def reset(self, ids: np.ndarray, starts: np.ndarray) -> None:
@@ -151,9 +156,12 @@ def llp_context(game: RoomConfig) -> dict:
     return hierarchical.llp_context(game, LLP_FIELDS, start=start, game="room")
 
 
-def solo_starts(game: RoomConfig) -> Callable[[np.random.Generator, int], np.ndarray]:
-    """Training starts of the LLP: robot r0's starts from the game's start distribution."""
-    sampler = RoomBatch(1, game)
+def solo_starts(
+    game: Any, core: Callable[..., Any] = RoomBatch
+) -> Callable[[np.random.Generator, int], np.ndarray]:
+    """Training starts of the LLP: robot r0's starts from the game's start distribution (of
+    ``core``'s sampler, the room's by default)."""
+    sampler = core(1, game)
 
     def sample(rng: np.random.Generator, n: int) -> np.ndarray:
         return sampler.sample_starts(rng, n)[:, :1]

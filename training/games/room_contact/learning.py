@@ -1,5 +1,5 @@
 """Hierarchical FACL on the contact room (issue 18): the room's learner, one stop/go HLP shared
-by the five wheeled robots, over the game's go path.
+by the five wheeled robots, over a "go" LLP.
 
 - **HLP**: as the room's (:mod:`training.games.room.learning`): one FACL per run shared by the
   run's five robots; every ``decision_period`` (1 s here) each robot still in the room reads
@@ -7,13 +7,21 @@ by the five wheeled robots, over the game's go path.
   positive output stops it, zero or negative lets it go. The room's grid, choice rule, learner
   settings and genes (gamma, w, sigma) are used as they are; only the input ranges are set to
   this game's smaller scale in the configs.
-- **LLP "go"**: the game's go path, :func:`altruism_mj.games.room_contact.core.door_line_heading`
-  driven by the wheeled robot's heading loop (torque-limited wheels). It is not a learned FACL:
-  the test set is certified on exactly this path, so an untrained HLP (everyone going) fails
-  every test game, and the learner's selfish counterfactual is the game's scripted ``all_go``
-  (``GameSpec.selfish``: the same go path, always going), so this module declares no
-  ``selfish_policy`` of its own. The ``[learner.llp]`` settings the room's learner carries are
-  not used here.
+- **LLP "go"**, chosen by ``learner.llp.go``:
+
+  - ``"learned"`` (the shipped configs): the room's FACL go LLP (input (x, y), output a
+    heading), trained with :func:`training.learners.hierarchical.train_llp` on one wheeled
+    robot alone in this scene (the other four parked outside, frictional walls and door), to
+    pass within ``door_width / 2 - radius`` of the exit point (the room's goal and arrival
+    terminal), and cached like the room's. The wheeled robot's heading loop turns the heading
+    into wheel commands. Its grid reads x and y on ``learner.llp.x_range`` and ``y_range``.
+  - ``"scripted"`` (the built-in default, so run folders written before the learned LLP keep
+    their meaning): the game's go path
+    :func:`altruism_mj.games.room_contact.core.door_line_heading`; no LLP is trained.
+
+  The selfish counterfactual (:func:`selfish_policy`) always goes along the same go LLP, so
+  only the stop/go choice differs from the learner's. Test set v2 is certified on both paths
+  (:mod:`training.games.room_contact.certify`), v1 on the scripted path only.
 - **Rewards** per step (``rewards_every_step``): time and damage costs every step, the exit
   rewards at the end (:class:`~altruism_mj.games.room_contact.RoomContactBatch`).
 
@@ -22,11 +30,14 @@ The loop is :func:`training.learners.hierarchical_trainer.train_hierarchical`.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
+from altruism_mj.config import setting
 from altruism_mj.contract import Policy
+from altruism_mj.games.room import go_along
+from altruism_mj.games.room.testset import Steer
 from altruism_mj.games.room_contact import (
     AGENTS,
     N_ROBOTS,
@@ -34,37 +45,173 @@ from altruism_mj.games.room_contact import (
     RoomContactConfig,
     steer,
 )
+from altruism_mj.games.room_contact.core import fold_x, mirrored, unfold_heading
 from altruism_mj.games.room_contact.testset import ROOM_CONTACT_VERSION, room_contact_tests
 from training.games.room.learning import (
     GENES,
+    GO_LLP,
     RoomHyper,
     RoomLearner,
     RoomRollout,
+    SoloMover,
+    llp_goal,
     make_grid,
+    room_llp_defaults,
     shared_greedy_policy,
     shared_hlp_task,
+    solo_starts,
 )
-from training.learners import hierarchical_trainer
+from training.games.room.learning import LLP_FIELDS as ROOM_LLP_FIELDS
+from training.learners import hierarchical, hierarchical_trainer
 from training.learners.fuzzy import FuzzyGrid
-from training.learners.hierarchical import LowLevelPolicies
+from training.learners.hierarchical import (
+    LLPConfig,
+    LLPTask,
+    LowLevelPolicies,
+    Mover,
+    game_llps,
+    llp_success,
+)
 from training.learners.hierarchical_trainer import HierarchicalExperiment, HierarchicalTask
 
 __all__ = [
-    "AGENTS", "EXPERIMENT", "GENES", "RoomContactExperiment", "RoomContactRollout", "certified",
-    "evaluate", "greedy_policy", "learning_step", "replay", "task", "train",
+    "AGENTS", "EXPERIMENT", "GENES", "RoomContactExperiment", "RoomContactRollout", "evaluate",
+    "go_steer", "go_success", "greedy_policy", "learning_step", "low_level_policies", "replay",
+    "selfish_policy", "task", "train",
 ]  # fmt: skip
+
+GO_PATHS = ("scripted", "learned")
+#: the game config fields that change the go LLP (with the robot and the start box): the
+#: room's and the contact friction
+LLP_FIELDS = (*ROOM_LLP_FIELDS, "robot_friction", "wall_friction")
+
+
+@dataclass(frozen=True)
+class ContactLLPConfig(LLPConfig):
+    """The room's go-LLP settings, which go path the robots follow, and the LLP's grid."""
+
+    go: str = setting(
+        "scripted",
+        "the go low-level policy: the FACL LLP trained on the wheeled robot in this scene"
+        " (learned) or the game's door-line path (scripted: test set v1's and older runs')",
+        choices=GO_PATHS,
+    )
+    mirror: bool = setting(
+        True,
+        "fold the room about the door's axis x = 5 (the scene is symmetric): the LLP learns"
+        " the west half, robots east of the axis steer by its mirror image",
+    )
+    x_range: tuple[float, float] = setting(
+        (0.0, 5.0), "x range of the go LLP's MFs, m (folded x with mirror; else e.g. 0 to 10)"
+    )
+    y_range: tuple[float, float] = setting((0.0, 10.0), "y range of the go LLP's MFs, m")
+
+
+def contact_llp_defaults() -> ContactLLPConfig:
+    """The room's go LLP settings (SPEC 2.3: 6 MFs per input, sigma 0.5, 2000 episodes)."""
+    return ContactLLPConfig(**vars(room_llp_defaults()))
+
+
+@dataclass(frozen=True)
+class RoomContactLearner(RoomLearner):
+    """The room's shared HLP settings, and the contact room's go LLP."""
+
+    llp: ContactLLPConfig = field(default_factory=contact_llp_defaults)
 
 
 @dataclass(frozen=True)
 class RoomContactExperiment(
-    HierarchicalExperiment[RoomContactConfig, RoomLearner, RoomHyper],
+    HierarchicalExperiment[RoomContactConfig, RoomContactLearner, RoomHyper],
     test_version=ROOM_CONTACT_VERSION,
 ):
     """Everything one contact-room experiment needs; read from configs/room_contact/*.toml."""
 
 
-#: The go path is the game's own (see the module docstring); the shared trainer hands its
-#: ``llps`` to the game's ``heading`` only, which here ignores it. One placeholder LLP.
+# the go low-level policy ----------------------------------------------------------------------
+def llp_context(game: RoomContactConfig) -> dict:
+    """What about the game changes the go LLP: physics, robot (file content), speed, door,
+    friction and the start box."""
+    start = [list(game.start_x), list(game.start_y), game.start_gap]
+    return hierarchical.llp_context(game, LLP_FIELDS, start=start, game="room_contact")
+
+
+class MirroredMover:
+    """A mover seen through the fold about the door's axis: positions folded onto the west
+    half (:func:`~altruism_mj.games.room_contact.core.fold_x`), headings mirrored back for
+    robots east of it, so that the LLP trainer learns one half from both."""
+
+    def __init__(self, mover: Mover):
+        self.mover = mover
+        self.n_envs = mover.n_envs
+
+    def reset(self, ids: np.ndarray, starts: np.ndarray) -> None:
+        self.mover.reset(ids, starts)
+
+    def agent_xy(self) -> np.ndarray:
+        return fold_x(self.mover.agent_xy())
+
+    def move(self, heading: np.ndarray, moving: np.ndarray, ids: np.ndarray | None = None) -> None:
+        self.mover.move(unfold_heading(heading, self.mover.agent_xy()), moving, ids)
+
+
+def solo_mover(exp: RoomContactExperiment, n: int, nthread: int = 0) -> Mover:
+    """One wheeled robot alone in each of ``n`` contact rooms (the room's :class:`SoloMover`
+    over this game's core), folded when ``learner.llp.mirror``."""
+    mover = SoloMover(n, exp.game, nthread=nthread, core=RoomContactBatch)
+    return MirroredMover(mover) if exp.learner.llp.mirror else mover
+
+
+def low_level_policies(exp: RoomContactExperiment) -> LowLevelPolicies:
+    """The learned go LLP of this game (memoised, cached on disk, or trained): the room's LLP
+    task with a mover over this game's core (one wheeled robot, the others parked)."""
+    game, settings = exp.game, exp.learner.llp
+    goal, radius = llp_goal(game.room())
+
+    def llp_task() -> LLPTask:
+        return LLPTask(
+            names=("go",),
+            goals=goal[None],
+            radius=radius,
+            ranges=[settings.x_range, settings.y_range],
+            make_mover=lambda n: solo_mover(exp, n, exp.train.threads),
+            sample_starts=solo_starts(game, RoomContactBatch),
+            context=llp_context(game),
+        )
+
+    return game_llps(game, settings, llp_task)
+
+
+def go_success(exp: RoomContactExperiment, starts: np.ndarray) -> np.ndarray:
+    """(n,) whether the greedy learned go LLP takes a lone robot from ``starts`` (n, 2) out
+    (past the exit point within the arrival radius, within the game's time limit)."""
+    llps = low_level_policies(exp)
+    goal, radius = llp_goal(exp.game.room())  # on the axis: folding leaves it where it is
+    mover = solo_mover(exp, len(starts))
+    reached = llp_success(
+        llps, GO_LLP, mover, np.asarray(starts)[:, None], goal, radius, exp.game.max_steps
+    )
+    return reached[:, 0]
+
+
+def llp_steer(llps: LowLevelPolicies, mirror: bool) -> Steer:
+    """``steer(xy (n, 5, 2)) -> heading (n, 5)`` of the go LLP of ``llps`` (mirrored onto the
+    east half when it was learned folded)."""
+
+    def heading(xy: np.ndarray) -> np.ndarray:
+        return llps.heading(np.full(xy.shape[:-1], GO_LLP, dtype=np.int64), xy)
+
+    return mirrored(heading) if mirror else heading
+
+
+def go_steer(exp: RoomContactExperiment) -> Steer:
+    """The go path of ``exp``: the learned LLP, or the game's scripted path."""
+    if exp.learner.llp.go == "learned":
+        return llp_steer(low_level_policies(exp), exp.learner.llp.mirror)
+    return steer(exp.game)
+
+
+#: With the scripted go path the shared trainer hands its ``llps`` to the game's ``heading``
+#: only, which then ignores it. One placeholder LLP.
 NO_LEARNED_LLP = LowLevelPolicies(
     grid=FuzzyGrid([(0.0, 1.0), (0.0, 1.0)], 2),
     actor=np.zeros((1, 4)),
@@ -76,12 +223,23 @@ NO_LEARNED_LLP = LowLevelPolicies(
 def task(exp: RoomContactExperiment) -> HierarchicalTask:
     """The room's HLP layout (:func:`training.games.room.learning.shared_hlp_task`) on the
     contact room: one HLP per run shared by the five robots, the robots still in the room
-    decide, time and damage costs are paid every step; going follows the game's go path."""
+    decide, time and damage costs are paid every step; going follows the go LLP."""
+    core = RoomContactBatch  # a room-like core (in_room, stop/go)
+    grid = make_grid(exp)  # type: ignore[arg-type]  # the room's grid over the same learner
+    if exp.learner.llp.go == "learned":
+        mirror = exp.learner.llp.mirror
+        return shared_hlp_task(
+            exp,
+            core,  # type: ignore[arg-type]
+            grid,
+            low_level_policies(exp),
+            heading=lambda llps, env, go: llp_steer(llps, mirror)(env.agent_xy()),
+        )
     go_path = steer(exp.game)
     return shared_hlp_task(
         exp,
-        RoomContactBatch,  # type: ignore[arg-type]  # a room-like core (in_room, stop/go)
-        make_grid(exp),  # type: ignore[arg-type]  # the room's grid over the same learner
+        core,  # type: ignore[arg-type]
+        grid,
         NO_LEARNED_LLP,
         heading=lambda llps, env, go: go_path(env.agent_xy()),
     )
@@ -108,7 +266,13 @@ def greedy_policy(
 ) -> Policy:
     """The noise-free hierarchical ``policy(env)`` of ``actor`` (n_envs, n_rules), one run's
     weights per environment; robots in the room re-decide every ``decision_period``."""
-    return shared_greedy_policy(task(exp), actor, steer(exp.game), trace)
+    return shared_greedy_policy(task(exp), actor, go_steer(exp), trace)
+
+
+def selfish_policy(exp: RoomContactExperiment, n_envs: int) -> Policy:
+    """The selfish counterpart of :func:`greedy_policy`: always go, along the same go LLP (with
+    the scripted path this is the game's ``all_go``)."""
+    return go_along(go_steer(exp))
 
 
 def evaluate(
@@ -157,12 +321,6 @@ def replay(exp: RoomContactExperiment, rollout: RoomContactRollout, test: int, r
     """The model and per-step qpos of one recorded test game, for rendering (robots that
     exited are shown at their parking spots north of the door)."""
     return hierarchical_trainer.replay(RoomContactBatch(1, exp.game), rollout, test, run)
-
-
-def certified(exp: RoomContactExperiment) -> bool:
-    """Whether the test set was certified for this experiment: the shipped set holds for the
-    default game (its go path is the learner's); another door, speed or friction is not."""
-    return exp.game == RoomContactConfig() and exp.test_version == ROOM_CONTACT_VERSION
 
 
 #: the experiment type of this game (``GameLearning.from_module`` reads it)
