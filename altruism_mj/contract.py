@@ -17,7 +17,16 @@ from __future__ import annotations
 
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any, Generic, NamedTuple, Protocol, TypeVar, runtime_checkable
+from typing import (
+    TYPE_CHECKING,
+    Any,
+    Generic,
+    NamedTuple,
+    Protocol,
+    Self,
+    TypeVar,
+    runtime_checkable,
+)
 
 import numpy as np
 
@@ -47,6 +56,26 @@ class GameStep:
     success: np.ndarray  # (n_envs,) it ended in the game's good outcome (the test's pass)
     individual: np.ndarray  # (n_envs, n_agents) R_ind earned in this step
     individual_terms: dict[str, np.ndarray] = field(default_factory=dict)  # R_ind by term
+
+    @classmethod
+    def from_kernel(
+        cls,
+        values: np.ndarray,
+        flags: np.ndarray,
+        rows: tuple[int, int],
+        terms: dict[str, np.ndarray],
+        individual_terms: dict[str, np.ndarray],
+        **extra: Any,
+    ) -> Self:
+        """A step from a compiled rules kernel's outputs: ``values[rows[0]]`` the reward and
+        ``values[rows[1]]`` R_ind (``values`` (rows, n_envs, n_agents)), ``flags`` (3, n_envs)
+        terminated, truncated and success; ``extra``: the game's own fields."""
+        terminated, truncated, success = flags
+        reward, individual = rows
+        return cls(
+            values[reward], terms, terminated, truncated, success, values[individual],
+            individual_terms, **extra,
+        )  # fmt: skip
 
 
 @runtime_checkable

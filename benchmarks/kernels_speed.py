@@ -5,28 +5,34 @@ load as much as its own work; the CPU seconds a training uses do not (they still
 hyper-thread contention, so the rounds alternate the backends and the median is reported).
 
 For each game and batch: one process trains the quick config's genes with ``learner.kernels =
-"numba"`` and ``"numpy"`` in turn, ``--rounds`` times each, every training of the same fixed
-episodes; per training, physics steps per CPU second. The physics limit is the bench's
+"numba"`` and ``"numpy"`` in turn (the learner's kernels and the game core's rules, which follow
+the learner's setting), ``--rounds`` times each, every training of the same fixed episodes; per
+training, physics steps per CPU second. ``--part rules`` keeps the learner's kernels compiled
+in both and alternates only the game core's rules backend. The physics limit is the bench's
 (``training.bench.limit.physics_limit``, one thread, the faster of Batch and rollout) timed in
 CPU seconds as well, so training / limit is per core.
 
     python benchmarks/kernels_speed.py --json out.json
     python benchmarks/kernels_speed.py --games hallway --batches 4 16 32
+    python benchmarks/kernels_speed.py --games stag_hunt room --part rules
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import os
 import statistics
 import time
+from collections.abc import Iterator
 from dataclasses import replace
 from typing import Any
 from unittest import mock
 
 import numpy as np
 
+from altruism_mj.games import game_spec
 from training.bench.game import bench_game
 from training.bench.limit import physics_limit
 from training.bench.workers import prepare
@@ -44,30 +50,52 @@ def cpu_rate(game_name: str, exp: Any, batch: int) -> tuple[float, float]:
     return trained.env_steps / cpu, trained.env_steps / wall
 
 
-def measure(game_name: str, batch: int, rounds: int, seconds: float) -> dict[str, Any]:
+@contextlib.contextmanager
+def rules_backend(game_name: str, backend: str | None) -> Iterator[None]:
+    """The game core's rules pinned to ``backend`` whatever a trainer sets (None: as set)."""
+    if backend is None:
+        yield
+        return
+    pinned = property(lambda self: backend, lambda self, value: None)
+    with mock.patch.object(game_spec(game_name).core, "kernels", pinned):
+        yield
+
+
+def measure(
+    game_name: str, batch: int, rounds: int, seconds: float, part: str = "all"
+) -> dict[str, Any]:
     game = get_game(game_name)
     base = load_game_experiment(game, "quick", ["train.threads=1"])
-    exps = {k: replace(base, learner=replace(base.learner, kernels=k)) for k in ("numba", "numpy")}
-    for exp in exps.values():
-        prepare(game, exp)  # LLPs, and each backend's first call, outside the timing
+    backends = ("numba", "numpy")
+    if part == "rules":  # the learner compiled in both; only the core's rules alternate
+        exps = {k: replace(base, learner=replace(base.learner, kernels="numba")) for k in backends}
+    else:
+        exps = {k: replace(base, learner=replace(base.learner, kernels=k)) for k in backends}
+    pin = {k: k if part == "rules" else None for k in backends}
+    for backend, exp in exps.items():
+        with rules_backend(game_name, pin[backend]):
+            prepare(game, exp)  # LLPs, and each backend's first call, outside the timing
     # episodes for about ``seconds`` of CPU per training, from a short numpy trial
     trial = replace(exps["numpy"], train=replace(exps["numpy"].train, episodes=8))
     cpu = time.process_time()
-    cpu_rate(game_name, trial, batch)
+    with rules_backend(game_name, pin["numpy"]):
+        cpu_rate(game_name, trial, batch)
     episodes = max(1, round(8 * seconds / max(time.process_time() - cpu, 1e-3)))
     rates: dict[str, list[float]] = {"numba": [], "numpy": []}
     walls: dict[str, list[float]] = {"numba": [], "numpy": []}
     for _ in range(rounds):
         for backend, exp in exps.items():
             timed = replace(exp, train=replace(exp.train, episodes=episodes))
-            cpu, wall = cpu_rate(game_name, timed, batch)
+            with rules_backend(game_name, pin[backend]):
+                cpu, wall = cpu_rate(game_name, timed, batch)
             rates[backend].append(cpu)
             walls[backend].append(wall)
-    with mock.patch("training.bench.limit.time.perf_counter", time.process_time):
+    with mock.patch("training.bench.timing.time.perf_counter", time.process_time):
         limit = physics_limit(bench_game(game_name).scene(base.game), seconds, 1)["steps_per_s"]
     median = {k: statistics.median(v) for k, v in rates.items()}
     return {
         "batch": batch,
+        "part": part,
         "episodes": episodes,
         "cpu_steps_per_s": rates,
         "wall_steps_per_s": walls,
@@ -84,6 +112,12 @@ def main() -> None:
     parser.add_argument("--batches", type=int, nargs="+", default=[4])
     parser.add_argument("--rounds", type=int, default=3)
     parser.add_argument("--seconds", type=float, default=3.0, help="CPU seconds per training")
+    parser.add_argument(
+        "--part",
+        choices=("all", "rules"),
+        default="all",
+        help="all: learner kernels and game rules alternate together; rules: only the rules",
+    )
     parser.add_argument("--json", default=None)
     args = parser.parse_args()
     report: dict[str, Any] = {"load_average_before": os.getloadavg(), "rows": []}
@@ -93,7 +127,7 @@ def main() -> None:
     print("|---|---:|---:|---:|---:|---:|---:|---:|")
     for name in args.games:
         for batch in args.batches:
-            r = {"game": name, **measure(name, batch, args.rounds, args.seconds)}
+            r = {"game": name, **measure(name, batch, args.rounds, args.seconds, args.part)}
             report["rows"].append(r)
             m, lim = r["median_cpu_steps_per_s"], r["limit_cpu_steps_per_s"]
             print(

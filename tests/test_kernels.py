@@ -1,6 +1,6 @@
 """The compiled kernels against their numpy references, bit for bit, on random inputs.
 
-Each kernel (training.learners.kernels, altruism_mj.games.hallway.rules) replaces numpy calls
+Each kernel (training.learners.kernels, the games' ``rules`` modules) replaces numpy calls
 that stay in the code as the reference (``kernels="numpy"``); here both run on the same random
 inputs and must give the same bytes (``tobytes`` also tells 0.0 from -0.0).
 """
@@ -12,7 +12,10 @@ import dataclasses
 import numpy as np
 import pytest
 
+from altruism_mj.games import room
 from altruism_mj.games.hallway import HallwayBatch, HallwayConfig
+from altruism_mj.games.room import rules as room_rules
+from altruism_mj.games.stag_hunt import StagHuntBatch, StagHuntConfig
 from altruism_mj.kernels import cache_dir, check_backend
 from training.learners import kernels
 from training.learners.facl import FACL
@@ -214,3 +217,134 @@ def test_hallway_rules_are_the_numpy_ones(n):
         for env in envs:
             env.reset(done, again)
     assert crossed > 0  # the crossing branch was exercised
+
+
+class _ScriptedStagHunt(StagHuntBatch):
+    """A stag hunt whose positions before and after a step are given, not simulated: the rules
+    then see chosen segments (near the goals, across both, standing still)."""
+
+    segments: list[np.ndarray]
+
+    def agent_xy(self, ids: np.ndarray | None = None) -> np.ndarray:
+        return self.segments.pop(0)
+
+    def move(self, heading: np.ndarray, moving: np.ndarray, ids: np.ndarray | None = None) -> None:
+        pass
+
+
+def _compare_steps(a, b) -> None:
+    """Every array of two GameSteps, bytes and all (extra fields included)."""
+    for name in ("reward", "terminated", "truncated", "success", "individual"):
+        assert same(getattr(a, name), getattr(b, name)), name
+    for got, want in ((a.terms, b.terms), (a.individual_terms, b.individual_terms)):
+        assert list(got) == list(want)
+        for name in want:
+            assert same(got[name], want[name]), name
+
+
+@pytest.mark.parametrize("n", [1, 4, 33])
+def test_stag_hunt_rules_are_the_numpy_ones(n):
+    """Random segments, many ending within reach of a goal (some of both), random earlier
+    commitments, time limits and steps of only some games."""
+    rng = np.random.default_rng(n)
+    cfg = StagHuntConfig(max_episode_seconds=3.0)
+    envs = [_ScriptedStagHunt(n, cfg) for _ in range(2)]
+    envs[0].kernels, envs[1].kernels = "numba", "numpy"
+    goals = cfg.goals()
+    w = rng.random(n)
+    committed, ended = 0, np.zeros(3, dtype=np.int64)
+    for step in range(80):
+        x0 = rng.uniform(0.0, cfg.field_size, (n, 3, 2))
+        near = rng.random((n, 3)) < 0.5
+        x0[near] = goals[rng.integers(0, 2, near.sum())] + rng.uniform(-2.5, 2.5, (near.sum(), 2))
+        x1 = x0 + rng.uniform(-2.0, 2.0, (n, 3, 2)) * (rng.random((n, 3, 1)) < 0.9)
+        if step % 7 == 0:  # one segment through both discs
+            x0[0, 0], x1[0, 0] = goals[0], goals[1]
+        state = (rng.integers(0, 3, (n, 3)) * (rng.random((n, 3)) < 0.4), rng.integers(0, 8, n))
+        ids = None if step % 3 else np.flatnonzero(rng.random(n) < 0.6)
+        heading = rng.uniform(-np.pi, np.pi, (n, 3))
+        out = []
+        for env in envs:
+            env.w, env.committed, env.steps = w, state[0].copy(), state[1].copy()
+            env.arrival_step = np.full((n, 3), -1)
+            env.segments = [x0.copy(), x1.copy()]
+            out.append(env.step(heading, ids))
+        _compare_steps(*out)
+        assert same(out[0].arrived, out[1].arrived)
+        for name in ("committed", "arrival_step", "steps"):
+            assert same(getattr(envs[0], name), getattr(envs[1], name)), name
+        committed += int(out[1].arrived.sum())
+        ended += [int(getattr(out[1], k).sum()) for k in ("terminated", "truncated", "success")]
+    assert committed > 0 and (ended > 0).all()  # every branch was exercised
+
+
+def _room_pair(n: int, **config) -> list[room.RoomBatch]:
+    cfg = room.RoomConfig(**config)
+    pair = [room.RoomBatch(n, cfg), room.RoomBatch(n, cfg)]
+    pair[0].kernels, pair[1].kernels = "numba", "numpy"
+    return pair
+
+
+@pytest.mark.parametrize(
+    ("n", "config"),
+    [(1, {}), (4, {}), (13, {"max_episode_seconds": 6.0}), (2, {"robot": "diff_drive"})],
+)
+def test_room_rules_are_the_numpy_ones(n, config):
+    """Both backends play the same random games from crowded starts near the door: the touch
+    bound, crashes and exits after single and whole-period physics steps, exit ranks, rewards,
+    time limits, resets, steps of only some rooms and the observations, compared every step."""
+    if config.get("robot") == "diff_drive":
+        config = {**config, "timestep": 0.002, "max_episode_seconds": 2.0}
+    rng = np.random.default_rng(n)
+    envs = _room_pair(n, **config)
+    w = rng.random(n)
+
+    def starts(k: int) -> np.ndarray:
+        return room.spread_starts(rng, k, np.array([3.0, 7.5]), np.array([7.0, 9.7]), 0.32)
+
+    first = starts(n)
+    for env in envs:
+        env.w = w.copy()
+        env.reset(np.arange(n), first)
+    state = ("steps", "in_room", "exit_rank", "exit_time", "crash_step", "command_speed")
+    seen = np.zeros(3, dtype=np.int64)
+    for step in range(40 if "robot" in config else 60):
+        xy = envs[1].agent_xy()
+        heading = room.door_heading(xy) + rng.normal(0.0, 0.6, xy.shape[:2])
+        go = rng.random(xy.shape[:2]) < 0.8
+        ids = None if step % 3 else np.flatnonzero(rng.random(n) < 0.6)
+        out = [env.step(room.PlanarAction(heading, go), ids) for env in envs]
+        _compare_steps(*out)
+        for name in ("exited", "crashed", "deciding"):
+            assert same(getattr(out[0], name), getattr(out[1], name)), name
+        for name in state:
+            assert same(getattr(envs[0], name), getattr(envs[1], name)), name
+        assert same(envs[0].sim.state, envs[1].sim.state)
+        assert same(envs[0].observations(), envs[1].observations())
+        assert envs[0].near_steps == envs[1].near_steps
+        assert envs[0].late_crashes == envs[1].late_crashes
+        seen += [int(out[1].crashed.sum()), int(out[1].exited.sum()), int(out[1].truncated.sum())]
+        done = np.flatnonzero(out[1].terminated | out[1].truncated)
+        again = starts(len(done))
+        for env in envs:
+            env.reset(done, again)
+    assert seen[0] and (seen[1] or "robot" in config)  # crashes and exits were judged
+    assert seen[2] or n < 13  # and time limits
+
+
+def test_room_observations_and_exit_ranks_are_the_numpy_ones():
+    """Ties: robots on a grid (equal distances, sorted stably) and equal exit times (ranked by
+    index), with robots out of the game."""
+    rng = np.random.default_rng(7)
+    xy = rng.integers(0, 4, (200, room.N_ROBOTS, 2)) * 1.5 + rng.uniform(-0.5, 0.5, (200, 1, 2))
+    in_room = rng.random((200, room.N_ROBOTS)) < 0.7
+    out = np.empty((200, room.N_ROBOTS, 5))
+    room_rules.signed_distances(xy, in_room, 10.0, out)
+    assert same(out, room.signed_distances(xy, in_room, 10.0))
+    before = np.where(rng.random((200, 5)) < 0.3, rng.integers(0, 3, (200, 5)), -1)
+    marked = np.where((before < 0) & (rng.random((200, 5)) < 0.5), room.N_ROBOTS, before)
+    times = rng.integers(0, 3, (200, 5)) * 0.25
+    want, want_new = room.rank_exits(marked, before, times)
+    got, got_new = marked.copy(), np.empty((200, 5), dtype=bool)
+    room_rules.rank_exits(got, times, got_new)
+    assert same(got, want) and same(got_new, want_new)

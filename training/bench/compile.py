@@ -1,6 +1,6 @@
 """The first-call cost of the compiled kernels, for the bench's report.
 
-The kernels (:mod:`training.learners.kernels`, :mod:`altruism_mj.games.hallway.rules`) are
+The kernels (:mod:`training.learners.kernels` and each game's ``rules`` module) are
 compiled by numba on their first call and cached on disk (:mod:`altruism_mj.kernels`). Each
 figure is a fresh interpreter importing them and calling each once: **cold**, on an empty cache
 folder (what the first process on a new machine or venv pays), then **warm**, on the cache that
@@ -22,10 +22,12 @@ _PROBE = """
 import json, time
 start = time.perf_counter()
 from training.learners import kernels
-from altruism_mj.games.hallway import rules
+from altruism_mj.games.hallway import rules as hallway
+from altruism_mj.games.room import rules as room
+from altruism_mj.games.stag_hunt import rules as stag_hunt
 imported = time.perf_counter()
-kernels.compile_all()
-rules.compile_all()
+for module in (kernels, hallway, stag_hunt, room):
+    module.compile_all()
 done = time.perf_counter()
 print(json.dumps({"import_seconds": imported - start, "first_call_seconds": done - imported}))
 """

@@ -186,6 +186,8 @@ def train_hierarchical(
     g = genes_arrays(genes, (*task.gamma_genes, "w", "sigma"))
     llps = dataclasses.replace(task.llps, kernels=exp.learner.kernels)
     env = task.core(n_envs, exp.game, nthread=exp.train.threads)
+    if hasattr(env, "kernels"):  # a core with compiled rules follows the learner's choice
+        env.kernels = exp.learner.kernels
     env.w = np.repeat(g["w"], per_run)
     limit = exp.learner.output_limit
     facl = SlotFACL(

@@ -31,7 +31,9 @@ inside the control step, so "together" does not depend on the control period.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
+from types import ModuleType
 
 import numpy as np
 
@@ -119,6 +121,15 @@ def _hallway_step(
     return HallwayStep(reward, named, terminated, truncated, together, individual, split)
 
 
+@functools.cache
+def _rules() -> ModuleType:
+    """The compiled rules (:mod:`altruism_mj.games.hallway.rules`), imported on first use: numba's
+    import costs 0.3 s, and an import statement in a method about 0.4 us a call."""
+    from altruism_mj.games.hallway import rules
+
+    return rules
+
+
 class HallwayBatch(SliderLockstep):
     """n hallway races in lockstep: forces on two sliders, the crossing found inside a step.
 
@@ -195,8 +206,7 @@ class HallwayBatch(SliderLockstep):
         self, x0: np.ndarray, x1: np.ndarray, ids: np.ndarray | None
     ) -> HallwayStep:
         """The rules of :meth:`step` in two kernels and numpy's exp, the same numbers."""
-        from altruism_mj.games.hallway import rules  # on first use: numba's import is 0.3 s
-
+        rules = _rules()
         cfg, n = self.config, self.n_envs
         closeness = np.empty(n)
         rules.gap_exponent(x1, cfg.proximity_width, closeness)

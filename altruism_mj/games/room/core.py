@@ -63,8 +63,10 @@ all robots needs.
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Callable
 from dataclasses import dataclass
+from types import ModuleType
 
 import mujoco
 import numpy as np
@@ -230,10 +232,27 @@ class RoomStep(GameStep):
     deciding: np.ndarray = None  # type: ignore[assignment]  # (n_envs, 5) charged a decision
 
 
+@functools.cache
+def _rules() -> ModuleType:
+    """The compiled rules (:mod:`altruism_mj.games.room.rules`), imported on first use: numba's
+    import costs 0.3 s, and an import statement in a method about 0.4 us a call."""
+    from altruism_mj.games.room import rules
+
+    return rules
+
+
 class RoomBatch(PlanarLockstep):
-    """n rooms in lockstep: crashes judged per physics step, exits ranked, robots parked."""
+    """n rooms in lockstep: crashes judged per physics step, exits ranked, robots parked.
+
+    ``kernels``: "numba" judges the rules (the touch bound, crashes and exits, exit ranks, a
+    step's rewards, the observations) in compiled kernels (:mod:`altruism_mj.games.room.rules`),
+    "numpy" in the numpy code below (the reference); both give the same numbers bit for bit.
+    The physics is ``mujoco.batch.Batch`` either way. A trainer sets it from its learner's
+    ``kernels`` setting.
+    """
 
     agents = AGENTS
+    kernels = "numba"
     n_agents = N_ROBOTS
     obs_size = 5
 
@@ -273,6 +292,11 @@ class RoomBatch(PlanarLockstep):
 
     def observations(self) -> np.ndarray:
         """(n_envs, 5, 5): each robot's signed distances (4 others nearest first, then door)."""
+        if self.kernels == "numba":
+            rules = _rules()
+            obs = np.empty((self.n_envs, N_ROBOTS, 5))
+            rules.signed_distances(self.agent_xy(), self.in_room, self.config.absent_distance, obs)
+            return obs
         return signed_distances(self.agent_xy(), self.in_room, self.config.absent_distance)
 
     # dynamics --------------------------------------------------------------------------------
@@ -309,6 +333,21 @@ class RoomBatch(PlanarLockstep):
         pushes and wall bounces.
         """
         vel = self.agent_vel(ids)
+        if self.kernels == "numba":
+            rules = _rules()
+            near = np.empty(len(ids), dtype=bool)
+            cfg = self.config
+            rules.may_touch(
+                xy,
+                vel,
+                ids,
+                self.command_speed,
+                self.in_room,
+                cfg.control_period,
+                cfg.crash_distance,
+                near,
+            )
+            return near
         reach = np.maximum(np.hypot(vel[..., 0], vel[..., 1]), self.command_speed[ids])
         reach = 1.5 * reach * self.config.control_period + 0.05
         gap = np.linalg.norm(xy[:, :, None] - xy[:, None], axis=-1) - self.config.crash_distance
@@ -316,21 +355,27 @@ class RoomBatch(PlanarLockstep):
         both = inside[:, :, None] & inside[:, None] & self._pairs
         return (both & (gap <= reach[:, :, None] + reach[:, None])).any(axis=(1, 2))
 
-    def _judge(self, ids: np.ndarray, xy0: np.ndarray, sub0: int, nsub: int) -> None:
+    def _judge(self, ids: np.ndarray, xy0: np.ndarray, sub0: int, nsub: int) -> np.ndarray:
         """Crashes and exits of environments ``ids`` after physics steps sub0 .. sub0 + nsub.
 
         ``xy0`` (len(ids), 5, 2) are the positions before these steps. Crashed and exited
-        robots are parked at once, so they take no further part in the physics.
+        robots are parked at once, so they take no further part in the physics. Returns the
+        positions of ``ids`` after it: the ones judged, read again only if a robot was parked
+        (the next physics step's ``xy0``, without a second gather).
         """
         cfg = self.config
         xy = self.agent_xy(ids)
-        inside = self.in_room[ids]
         hull = xy if self._hull_is_xy else self.driver.point(self.hull_offset, ids)
+        if self.kernels == "numba":
+            parked = self._compiled_judge(ids, hull, xy, xy0, sub0, nsub)
+            return self.agent_xy(ids) if parked else xy
+        inside = self.in_room[ids]
         gap2 = ((hull[:, :, None] - hull[:, None]) ** 2).sum(-1)
         touching = (gap2 < cfg.crash_distance**2) & inside[:, :, None] & inside[:, None]
         touching[:, np.arange(N_ROBOTS), np.arange(N_ROBOTS)] = False
         crash = touching.any(axis=2)
-        if crash.any():
+        crashed = bool(crash.any())
+        if crashed:
             if nsub > 1:
                 self.late_crashes += int(crash.sum())
             e, r = np.nonzero(crash)
@@ -339,7 +384,8 @@ class RoomBatch(PlanarLockstep):
             self.in_room[env, r] = False
             self._park(env, r, CRASH_PARK)
         out = self.in_room[ids] & (xy[..., 1] >= EXIT_Y)
-        if out.any():
+        exited = bool(out.any())
+        if exited:
             e, r = np.nonzero(out)
             env = ids[e]
             y0, y1 = xy0[e, r, 1], xy[e, r, 1]
@@ -350,6 +396,7 @@ class RoomBatch(PlanarLockstep):
             self.in_room[env, r] = False
             self.exit_rank[env, r] = N_ROBOTS  # ranked at the end of the control step
             self._park(env, r, EXIT_PARK)
+        return self.agent_xy(ids) if crashed or exited else xy
 
     def drive(self, heading: np.ndarray, go: np.ndarray, ids: np.ndarray | None = None) -> None:
         """Pure locomotion, no rules (no crashes, exits or parking): for training LLPs.
@@ -393,10 +440,56 @@ class RoomBatch(PlanarLockstep):
                 xy_prev = xy0[near]
                 for k in range(cfg.substeps):  # over physics steps, not environments
                     self.sim.batch.step(whole, nstep=1)
-                    self._judge(near_ids, xy_prev, k, 1)
-                    xy_prev = self.agent_xy(near_ids)
+                    xy_prev = self._judge(near_ids, xy_prev, k, 1)
+        if self.kernels == "numba":
+            rules = _rules()
+            new_exit = np.empty((self.n_envs, N_ROBOTS), dtype=bool)
+            rules.rank_exits(self.exit_rank, self.exit_time, new_exit)
+            return new_exit
         self.exit_rank, new_exit = rank_exits(self.exit_rank, before, self.exit_time)
         return new_exit
+
+    def _compiled_judge(
+        self,
+        ids: np.ndarray,
+        hull: np.ndarray,
+        xy: np.ndarray,
+        xy0: np.ndarray,
+        sub0: int,
+        nsub: int,
+    ) -> bool:
+        """:meth:`_judge` in a kernel; only the parking of robots that left stays here.
+
+        Returns whether a robot was parked."""
+        rules = _rules()
+        cfg = self.config
+        park = np.empty((2, len(ids) * N_ROBOTS), dtype=np.int64)
+        crashes, exits = rules.judge(
+            hull,
+            xy,
+            xy0,
+            ids,
+            self.in_room,
+            self.steps,
+            self.crash_step,
+            self.exit_time,
+            self.exit_rank,
+            sub0,
+            nsub,
+            self.sim.substeps,  # cfg.substeps, without recomputing it every physics step
+            cfg.timestep,
+            cfg.crash_distance**2,
+            EXIT_Y,
+            park,
+        )
+        if crashes and nsub > 1:
+            self.late_crashes += crashes
+        if crashes:
+            self._park(park[0, :crashes], park[1, :crashes], CRASH_PARK)
+        if exits:
+            done = slice(crashes, crashes + exits)
+            self._park(park[0, done], park[1, done], EXIT_PARK)
+        return bool(crashes or exits)
 
     def step(self, action: PlanarAction, ids: np.ndarray | None = None) -> RoomStep:
         """One control step of the game for ``ids`` (default all); others stand still, reward 0.
@@ -405,6 +498,8 @@ class RoomBatch(PlanarLockstep):
         ``decision_steps`` control steps, from t = 0) each robot in the room is charged
         ``decision_cost`` before it moves.
         """
+        if self.kernels == "numba":
+            return self._compiled_step(action, ids)
         heading, go = action
         cfg = self.config
         stepping = np.zeros(self.n_envs, dtype=bool)
@@ -438,6 +533,66 @@ class RoomBatch(PlanarLockstep):
             truncated,
             success,
             individual,
+            split,
+            exited=exited,
+            crashed=crashed,
+            deciding=deciding,
+        )
+
+    def _compiled_step(self, action: PlanarAction, ids: np.ndarray | None) -> RoomStep:
+        """:meth:`step` with its rules in two kernels around :meth:`move`, the same numbers."""
+        rules = _rules()
+        heading, go = action
+        cfg, n = self.config, self.n_envs
+        stepping, masked = rules.NO_MASK, ids is not None
+        if masked:
+            stepping = np.zeros(n, dtype=bool)
+            stepping[ids] = True
+        deciding, crashed_before = np.empty((2, n, N_ROBOTS), dtype=bool)
+        rules.before_step(
+            self.steps,
+            stepping,
+            masked,
+            cfg.decision_steps,
+            self.in_room,
+            self.crash_step,
+            deciding,
+            crashed_before,
+        )
+        exited = self.move(heading, go, ids)
+        crashed = np.empty((n, N_ROBOTS), dtype=bool)
+        values = np.empty((rules.N_VALUES, n, N_ROBOTS))
+        flags = np.empty((3, n), dtype=bool)
+        rules.step_rules(
+            self.steps,
+            stepping,
+            masked,
+            cfg.max_steps,
+            self.in_room,
+            self.exit_rank,
+            self.crash_step,
+            crashed_before,
+            deciding,
+            self.w,
+            np.asarray(cfg.exit_rewards, dtype=np.float64),
+            float(cfg.crash_reward),
+            float(cfg.decision_cost),
+            crashed,
+            values,
+            flags,
+        )
+        decision, exit_term, crash_term, team = values[rules.TERMS]
+        terms = {"exit": exit_term, "crash": crash_term, "team": team, "decision": decision}
+        split = {
+            "decision": decision,
+            "exit": values[rules.SPLIT_EXIT],
+            "crash": values[rules.SPLIT_CRASH],
+        }
+        return RoomStep.from_kernel(
+            values,
+            flags,
+            (rules.REWARD, rules.INDIVIDUAL),
+            terms,
             split,
             exited=exited,
             crashed=crashed,

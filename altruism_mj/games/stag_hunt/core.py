@@ -52,8 +52,10 @@ through 2 pi somewhere. The farthest point of the field is 64 m from the stag, r
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Callable
 from dataclasses import dataclass
+from types import ModuleType
 
 import mujoco
 import numpy as np
@@ -227,10 +229,26 @@ class StagHuntStep(GameStep):
     arrived: np.ndarray = None  # type: ignore[assignment]  # (n_envs, 3) committed in this step
 
 
+@functools.cache
+def _rules() -> ModuleType:
+    """The compiled rules (:mod:`altruism_mj.games.stag_hunt.rules`), imported on first use: numba's
+    import costs 0.3 s, and an import statement in a method about 0.4 us a call."""
+    from altruism_mj.games.stag_hunt import rules
+
+    return rules
+
+
 class StagHuntBatch(PlanarLockstep):
-    """n stag hunts in lockstep: the hunters' commitments and the terminal payoffs."""
+    """n stag hunts in lockstep: the hunters' commitments and the terminal payoffs.
+
+    ``kernels``: "numba" judges a step's rules in a compiled kernel
+    (:mod:`altruism_mj.games.stag_hunt.rules`), "numpy" in the numpy code of :meth:`step` (the
+    reference); both give the same numbers bit for bit. A trainer sets it from its learner's
+    ``kernels`` setting.
+    """
 
     agents = AGENTS
+    kernels = "numba"
     n_agents = 3
     obs_size = 6
 
@@ -299,6 +317,8 @@ class StagHuntBatch(PlanarLockstep):
         x0 = self.agent_xy()
         self.move(heading, free, ids)
         x1 = self.agent_xy()
+        if self.kernels == "numba":
+            return self._compiled_rules(x0, x1, stepping)
         self.steps += 1 if stepping is None else stepping
 
         # closest approach to each goal along the segment travelled: (n, 3, goal)
@@ -345,6 +365,40 @@ class StagHuntBatch(PlanarLockstep):
         return StagHuntStep(
             reward, terms, terminated, truncated, success, individual, split, arrived=arrived
         )
+
+    def _compiled_rules(
+        self, x0: np.ndarray, x1: np.ndarray, stepping: np.ndarray | None
+    ) -> StagHuntStep:
+        """The rules of :meth:`step` after the physics in one kernel, the same numbers."""
+        rules = _rules()
+        cfg, n = self.config, self.n_envs
+        arrived = np.empty((n, 3), dtype=bool)
+        values = np.empty((rules.N_VALUES, n, 3))
+        flags = np.empty((3, n), dtype=bool)
+        rules.rules(
+            x0,
+            x1,
+            self.goals,
+            self.committed,
+            self.arrival_step,
+            self.steps,
+            rules.NO_MASK if stepping is None else stepping,
+            stepping is not None,
+            self.w,
+            cfg.max_steps,
+            cfg.capture_radius**2,
+            float(cfg.stag_value),
+            int(cfg.min_hunters),
+            float(cfg.lone_hunter_value),
+            float(cfg.berries_value),
+            arrived,
+            values,
+            flags,
+        )
+        terms = dict(zip(REWARD_TERMS, values[rules.TERMS], strict=True))
+        split = dict(zip(INDIVIDUAL_TERMS, values[rules.SPLIT], strict=True))
+        rows = (rules.REWARD, rules.INDIVIDUAL)
+        return StagHuntStep.from_kernel(values, flags, rows, terms, split, arrived=arrived)
 
     def snapshot(self, action: np.ndarray | None) -> dict[str, np.ndarray]:
         """Trace frame: every agent's position and yaw, and the heading it is about to take."""
