@@ -199,27 +199,9 @@ def _train_run(folder: RunFolder, requested: int | None) -> tuple[np.ndarray, in
     return actor[run], run, passed[run] if run < len(passed) else [], mine
 
 
-def _repeat_run(folder: RunFolder, requested: int | None) -> tuple[np.ndarray, int, list, dict]:
-    """A repeat study's actor of the asked run (default: :func:`typical_run`), from the runs
-    it has finished."""
-    from training.run.video import typical_run
-
-    records = {int(r["run"]): r for r in folder.records()}
-    if not records:
-        raise RunFolderError(f"{folder.path}: the repeat study has no finished run yet")
-    run = typical_run(list(records.values())) if requested is None else requested
-    if run not in records:
-        raise RunFolderError(
-            f"--run {run}: the study has finished runs {min(records)}..{max(records)} "
-            f"({len(records)} of them), not this one"
-        )
-    record = records[run]
-    return folder.run_actor(run), run, record.get("passed", []), record.get("altruism") or {}
-
-
 def render_command(args: argparse.Namespace) -> int:
     from altruism_mj.video import check_size, parse_size
-    from training.run.video import Options, shown_by_default
+    from training.run.video import Options, shown_by_default, study_run
     from training.run.video import render_test as render
 
     folder = RunFolder.open(args.run_dir)
@@ -237,7 +219,7 @@ def render_command(args: argparse.Namespace) -> int:
         raise RunFolderError("--also-learned needs --compare selfish")
     if args.fps < 1 or args.fps > 240:
         raise RunFolderError(f"--fps {args.fps} is out of range (1..240)")
-    pick = _train_run if folder.kind == "train" else _repeat_run
+    pick = _train_run if folder.kind == "train" else study_run
     actor, run, passed, block = pick(folder, args.run)
     test = shown_by_default(passed, block) if args.test is None else args.test
     name = f"test_{test}"

@@ -36,6 +36,7 @@ from altruism_mj.video import (
     write,
 )
 from training.games import GameLearning
+from training.run.folder import RunFolder
 from training.run.report import check_test
 
 COMPARE = ("selfish",)
@@ -75,6 +76,23 @@ def typical_run(records: list[dict[str, Any]]) -> int:
     video of "the found genes" should show, rather than the luckiest run."""
     fitness = np.array([r["fitness"] for r in records])
     return int(records[int(np.argmin(np.abs(fitness - np.median(fitness))))]["run"])
+
+
+def study_run(folder: RunFolder, requested: int | None) -> tuple[np.ndarray, int, list, dict]:
+    """A repeat study's actor of the asked run (default: :func:`typical_run`), from the runs
+    it has finished, with that run's passed games and altruism block (what picks the test
+    game ``render`` shows by default)."""
+    records = {int(r["run"]): r for r in folder.records()}
+    if not records:
+        raise RunFolderError(f"{folder.path}: the repeat study has no finished run yet")
+    run = typical_run(list(records.values())) if requested is None else requested
+    if run not in records:
+        raise RunFolderError(
+            f"--run {run}: the study has finished runs {min(records)}..{max(records)} "
+            f"({len(records)} of them), not this one"
+        )
+    record = records[run]
+    return folder.run_actor(run), run, record.get("passed", []), record.get("altruism") or {}
 
 
 def _selfish(game: GameLearning, spec: GameSpec[Any], exp: Any, n: int) -> Policy:

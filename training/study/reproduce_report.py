@@ -321,30 +321,27 @@ def render_found(path: Path, data: dict[str, Any]) -> dict[str, Any] | None:
     """A video of the found genes' typical run (fitness nearest the median) on the test game
     ``render`` shows by default, beside every agent's selfish counterfactual where the game
     has one: what the numbers above look like. None for a game that cannot be rendered."""
-    from training.run.video import Options, render_test, shown_by_default, typical_run
+    from training.run.video import Options, render_test, shown_by_default, study_run
 
     study = RunFolder.open(path / data["studies"][data["found"]]["folder"], kind="repeat")
     game = study.game
     spec = game.game_spec()
     if game.replay is None or spec is None:
         return None
-    records = {int(r["run"]): r for r in study.records()}
-    run = typical_run(list(records.values()))
-    record = records[run]
-    test = shown_by_default(record.get("passed", []), record.get("altruism"))
+    actor, run, passed, block = study_run(study, None)
+    test = shown_by_default(passed, block)
+    fitness = next(float(r["fitness"]) for r in study.records() if int(r["run"]) == run)
     beside = game.selfish is not None or spec.selfish is not None
     exp = study.experiment
     # long games play faster: 80 s episodes at 2x, the stag hunt's 30 s at 1x
     speed = float(max(1, math.ceil(float(exp.game.max_episode_seconds) / 40)))
     options = Options(size=(640, 360), fps=20, compare="selfish" if beside else None, speed=speed)
-    written = render_test(
-        game, exp, study.run_actor(run), test, path / FIGURES / VIDEO, options, run
-    )
+    written = render_test(game, exp, actor, test, path / FIGURES / VIDEO, options, run)
     return {
         "file": f"{FIGURES}/{VIDEO}",
         "run": run,
         "test": test,
-        "fitness": float(record["fitness"]),
+        "fitness": fitness,
         "selfish_beside": beside,
         "speed": speed,
         "frames": written.frames,
