@@ -220,3 +220,21 @@ def test_a_repeat_records_every_run_and_aggregates_over_runs(tmp_path):
     assert summary["floor"]["passed"] == 0 and summary["floor"]["n_tests"] == 48
     reported = write_report(out, contrast=False).read_text()
     assert "### Altruism over runs" in reported and "| altruism rate |" in reported
+
+
+def test_the_contact_rooms_selfish_counterpart_is_named_by_the_go_path_it_keeps():
+    """The summaries and the videos say which go path the selfish counterfactual drives: the
+    learned go LLP, or the scripted path (where it is the game's all-go itself)."""
+    game = get_game("room_contact")
+    spec = game_spec("room_contact")
+    named = {
+        go: game.selfish_name(load_game_experiment(game, "smoke", [f"learner.llp.go={go}"]))
+        for go in ("learned", "scripted")
+    }
+    assert named == {
+        "learned": f"{spec.selfish} (with the learned go LLP)",
+        "scripted": f"{spec.selfish} (with the scripted go path)",
+    }
+    assert get_game("room").selfish_name(load_game_experiment(get_game("room"), "smoke")) == (
+        f"{game_spec('room').selfish} (with the learned low-level steering)"
+    )

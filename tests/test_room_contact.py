@@ -152,12 +152,16 @@ def test_a_wheeled_robot_grazing_a_wall_slides_and_one_pressed_into_it_is_pinned
     """The wheeled robot slides along a wall it grazes (5 degrees in: 1.83 m in 2 s), but
     pressed against it, its chassis rolls away from the wall, the load moves onto the outer
     wheel and the robot turns into the wall, where it cannot roll sideways: pinned (measured
-    from contact at 2 degrees in: 0.11 m in 2 s, heading 27 degrees). That is how wheeled
-    robots stick on the door's jambs and why the go path lines up on the door's axis."""
+    from contact at 2 degrees in: 0.11 m in 2 s, heading 27 degrees). A frictionless wall pins
+    it the same way (0.14 m, heading 28 degrees): the roll and the wheels' rolling constraint
+    hold it, not the wall's friction. That is how wheeled robots stick on the door's jambs and
+    why the go path lines up on the door's axis."""
     xy, taken = _drive_along_the_east_wall(CONFIG, 9.7, 85.0)
     assert xy[-1, 1] - 5.0 > 1.5 and taken[-1] > 0.5 and xy[-1, 0] <= 10.0 - 0.15 + 0.03
-    xy, taken = _drive_along_the_east_wall(CONFIG, 9.85, 88.0)
-    assert (taken > 0.5).all() and xy[-1, 1] - 5.0 < 0.3
+    for wall_friction in (CONFIG.wall_friction, 0.0):
+        config = RC.RoomContactConfig(wall_friction=wall_friction)
+        xy, taken = _drive_along_the_east_wall(config, 9.85, 88.0)
+        assert (taken > 0.5).all() and xy[-1, 1] - 5.0 < 0.3
 
 
 #: the walls as rectangles (x0, y0, x1, y1), inner faces on x = 0, 10 and y = 0, 10

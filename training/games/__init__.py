@@ -158,6 +158,9 @@ class GameLearning(Generic[E, R]):
     #: hierarchical learner keeps its learned low-level steering and turns only its choice
     #: selfish); None: the game's scripted selfish policy (``GameSpec.selfish``)
     selfish: Callable[[E, int], Policy] | None = None
+    #: ``selfish_steering(exp) -> str``: in words, the low-level steering that ``selfish`` keeps
+    #: for ``exp`` (it can depend on the config); None: "the learned low-level steering"
+    selfish_steering: Callable[[E], str] | None = None
     spec: str | None = None  # the benchmark GameSpec's name; None: ``name``
     #: ``certified(exp) -> bool``: whether the test set was certified for this experiment (the
     #: room: for its learned go LLP); None: the game cannot tell
@@ -193,6 +196,7 @@ class GameLearning(Generic[E, R]):
             "replay": getattr(learning, "replay", None),
             "greedy": getattr(learning, "greedy_policy", None),
             "selfish": getattr(learning, "selfish_policy", None),
+            "selfish_steering": getattr(learning, "selfish_steering", None),
             "learning_step": getattr(learning, "learning_step", None),
             "video_traces": getattr(learning, "VIDEO_TRACES", None),
             "report": None if figures is None else figures.plot_test_game,
@@ -209,6 +213,21 @@ class GameLearning(Generic[E, R]):
 
         gamma_step = getattr(exp.learner, "gamma_step", None)
         return describe(genes, gamma_step, self.learning_step(exp))
+
+    def selfish_name(self, exp: E) -> str:
+        """The selfish counterfactual's policy in words, as the altruism block and the
+        comparison videos name it: the scripted policy's name, and the steering it keeps when
+        the counterfactual is the learner's own (``selfish``)."""
+        spec = self.game_spec()
+        name = "selfish" if spec is None or spec.selfish is None else spec.selfish
+        if self.selfish is None:
+            return name
+        steering = (
+            "the learned low-level steering"
+            if self.selfish_steering is None
+            else self.selfish_steering(exp)
+        )
+        return f"{name} (with {steering})"
 
     def check(self, exp: E) -> None:
         """Build the game's model once, so a bad robot or scene fails before any work starts."""
@@ -245,6 +264,7 @@ class LearningFields(TypedDict, Generic[E, R], total=False):
     configs: Path | None
     greedy: Callable[[E, np.ndarray], Policy] | None
     selfish: Callable[[E, int], Policy] | None
+    selfish_steering: Callable[[E], str] | None
     spec: str | None
     certified: Callable[[E], bool] | None
     naive: str | None
@@ -302,14 +322,12 @@ def measure_altruism(
         return greedy(exp, actor[run_of_env(n_envs, runs, n_tests)])
 
     make_selfish: Callable[[int], Policy] | None = None
-    name = spec.selfish
     if game.selfish is not None:
         learned_selfish = game.selfish
 
         def make_selfish(n_envs: int) -> Policy:
             return learned_selfish(exp, n_envs)
 
-        name = f"{spec.selfish} (with the learned low-level steering)"
     w_runs = getattr(exp.hyper, "w", 0.5) if w is None else np.asarray(w, dtype=np.float64)
     return measure(
         spec,
@@ -319,7 +337,7 @@ def measure_altruism(
         w=w_runs,
         runs=runs,
         make_selfish=make_selfish,
-        selfish_name=name,
+        selfish_name=game.selfish_name(exp),
         nthread=exp.train.threads,
     )
 

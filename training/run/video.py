@@ -181,15 +181,6 @@ def play_test(
     return games, titles
 
 
-def selfish_name(game: GameLearning) -> str:
-    """The counterfactual's policy in words (as the summaries' altruism block names it)."""
-    spec = game.game_spec()
-    if spec is None:
-        return "selfish"
-    suffix = " with the learned low-level steering" if game.selfish is not None else ""
-    return f"{spec.selfish}{suffix}"
-
-
 def panels(
     game: GameLearning,
     exp: Any,
@@ -219,7 +210,7 @@ def panels(
             subtitle = f"{game.name}, test {test}, run {run}"
         else:
             who = "all agents" if agent is None else agent
-            subtitle = f"{who}: {selfish_name(game)}"
+            subtitle = f"{who}: {game.selfish_name(exp)}"
         out.append(
             Panel(
                 model=model,

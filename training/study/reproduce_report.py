@@ -546,7 +546,7 @@ def build_sections(data: dict[str, Any], figures: dict[str, str]) -> list[dict[s
                         "mean fitness",
                         "max fitness",
                         "best so far",
-                        "best member",
+                        "best member (iteration.member)",
                     ],
                     "rows": [
                         [
@@ -574,7 +574,11 @@ def build_sections(data: dict[str, Any], figures: dict[str, str]) -> list[dict[s
                     "rows": [[g, v] for g, v in tune["best_genes"].items()],
                 },
                 {
-                    "columns": ["GA fitness estimate", "trainings averaged", "member"],
+                    "columns": [
+                        "GA fitness estimate",
+                        "trainings averaged",
+                        "member (iteration.member)",
+                    ],
                     "rows": [[tune["best_fitness"], tune["best_evals"], tune["best_id"]]],
                 },
             ],

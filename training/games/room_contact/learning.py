@@ -77,7 +77,7 @@ from training.learners.hierarchical_trainer import HierarchicalExperiment, Hiera
 __all__ = [
     "AGENTS", "EXPERIMENT", "GENES", "RoomContactExperiment", "RoomContactRollout", "evaluate",
     "go_steer", "go_success", "greedy_policy", "learning_step", "low_level_policies", "replay",
-    "selfish_policy", "task", "train",
+    "selfish_policy", "selfish_steering", "task", "train",
 ]  # fmt: skip
 
 GO_PATHS = ("scripted", "learned")
@@ -273,6 +273,11 @@ def selfish_policy(exp: RoomContactExperiment, n_envs: int) -> Policy:
     """The selfish counterpart of :func:`greedy_policy`: always go, along the same go LLP (with
     the scripted path this is the game's ``all_go``)."""
     return go_along(go_steer(exp))
+
+
+def selfish_steering(exp: RoomContactExperiment) -> str:
+    """The go path :func:`selfish_policy` keeps, in words: it follows ``learner.llp.go``."""
+    return "the learned go LLP" if exp.learner.llp.go == "learned" else "the scripted go path"
 
 
 def evaluate(
