@@ -95,6 +95,10 @@ class SliderLockstep(Lockstep):
         self._obs_columns = np.array(
             [[x_col[i], v_col[i], x_col[1 - i], v_col[1 - i]] for i in range(2)]
         )
+        self._x_state_columns = x_col
+        # the state row a reset to the model's defaults leaves (at rest, no control): see reset()
+        self.sim.reset(np.arange(n_envs))
+        self._reset_row = self.sim.state[0].copy()
 
     def positions(self) -> np.ndarray:
         """(n_envs, 2) x of the two agents, m."""
@@ -115,15 +119,21 @@ class SliderLockstep(Lockstep):
         return np.concatenate([self.positions(), self.velocities()], axis=1)
 
     def reset(self, ids: np.ndarray, starts: np.ndarray) -> None:
-        """Put environments ``ids`` at rest at x = ``starts`` (len(ids), 2)."""
+        """Put environments ``ids`` at rest at x = ``starts`` (len(ids), 2).
+
+        The state rows are written directly: a simulation is its state row (``mujoco.batch``
+        loads it into an MjData at every call), so the row a model-default reset leaves, with
+        the two x written, is the whole reset. MuJoCo's own reset and forward would cost about
+        100 us a call, a tenth of a hallway training at the GA's batch, and give the same next
+        steps bit for bit (``tests/test_fused_step.py``); the sliders' derived fields are never
+        read between a reset and the next step.
+        """
         ids = np.asarray(ids, dtype=np.int64)
         if not len(ids):
             return
-        self.sim.reset(ids)
-        self.sim.qpos[np.ix_(ids, self.x_address)] = starts
-        self.sim.qvel[ids] = 0.0
-        self.sim.ctrl[ids] = 0.0
-        self.sim.forward(ids)
+        state = self.sim.state
+        state[ids] = self._reset_row
+        state[ids[:, None], self._x_state_columns] = starts
         self.steps[ids] = 0
 
     def sample_starts(self, rng: np.random.Generator, n: int) -> np.ndarray:

@@ -117,21 +117,27 @@ class FACL:
         return flat, strength, value
 
     def act_explore(
-        self, flat: np.ndarray, strength: np.ndarray, standard_normal: np.ndarray
+        self,
+        flat: np.ndarray,
+        strength: np.ndarray,
+        standard_normal: np.ndarray,
+        rows: np.ndarray | None = None,
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray | None]:
         """:meth:`act`, :meth:`explore` and :meth:`exploration` in one: the action taken u',
-        V(s), the exploration term and the weights read (for :meth:`learn`)."""
+        V(s), the exploration term and the weights read (for :meth:`learn`). With ``rows``,
+        ``flat``, ``strength`` and the noise are those learners' only (their sigmas apply)."""
+        sigma = self.sigma if rows is None else self.sigma[rows]
         if not self._compiled():
             u, value, weights = self.act(flat, strength)
-            taken = self.explore(u, standard_normal)
-            return taken, value, self.exploration(u, taken, standard_normal), weights
-        value, taken, exploration = np.empty((3, self.n_learners))
+            taken = self.explore(u, standard_normal, sigma)
+            return taken, value, self.exploration(u, taken, standard_normal, sigma), weights
+        value, taken, exploration = np.empty((3, len(flat)))
         lo, hi = self.output_limits
         self._kernels.act_explore(
             self._tables.reshape(2, -1),
             flat,
             strength,
-            self.sigma,
+            sigma,
             standard_normal,
             float(lo),
             float(hi),
@@ -141,6 +147,103 @@ class FACL:
             exploration,
         )
         return taken, value, exploration, None
+
+    def learn_act(
+        self,
+        x: np.ndarray,
+        flat: np.ndarray,
+        strength: np.ndarray,
+        value: np.ndarray,
+        exploration: np.ndarray,
+        reward: np.ndarray,
+        terminated: np.ndarray,
+        standard_normal: np.ndarray,
+        taken: np.ndarray,
+        delta: np.ndarray,
+        finished: np.ndarray | None = None,
+        learning: np.ndarray | None = None,
+    ) -> bool:
+        """The learner's whole control step in one compiled call: :meth:`fire_value` of the
+        next inputs ``x``, :meth:`learn` of the transition, :meth:`act_explore` of the next
+        state, the same numbers bit for bit (:func:`~training.learners.kernels.learn_act`).
+
+        ``flat``, ``strength``, ``value`` (V(s)) and ``exploration`` go in as the transition's
+        (from the last call or :meth:`act_explore`) and come out as the next state's, ``taken``
+        (the next action) and ``delta`` are written. The transition is terminal where its game
+        is ``terminated`` (n_envs,; ``n_learners / n_envs`` learners each) or its learner
+        ``finished``. Returns False when a TD error or an action is not finite.
+        """
+        if not self._compiled():
+            raise RuntimeError("FACL.learn_act needs kernels='numba' and the FACL's own tables")
+        lo, hi = self.output_limits
+        bad = self._kernels.learn_act(
+            x,
+            *self.grid.kernel_args,
+            self.grid.n_rules,
+            self._tables.reshape(2, -1),
+            flat,
+            strength,
+            value,
+            exploration,
+            reward,
+            self.gamma,
+            terminated,
+            self.n_learners // len(terminated),
+            self._no_mask if finished is None else finished,
+            finished is not None,
+            self._no_mask if learning is None else learning,
+            learning is not None,
+            self.alpha,
+            self.beta,
+            self.sigma,
+            standard_normal,
+            float(lo),
+            float(hi),
+            self.clip_exploration,
+            taken,
+            delta,
+        )
+        return not bad
+
+    def restart(
+        self,
+        x: np.ndarray,
+        rows: np.ndarray,
+        standard_normal: np.ndarray,
+        flat: np.ndarray,
+        strength: np.ndarray,
+        value: np.ndarray,
+        exploration: np.ndarray,
+        taken: np.ndarray,
+    ) -> None:
+        """Learners ``rows`` start a new game at inputs ``x`` (len(rows), n_inputs): their rows
+        of the :meth:`learn_act` arrays become those of the new state, as :meth:`fire_value`
+        then :meth:`act_explore` with their noise (``standard_normal``: every learner's) give."""
+        if not self._compiled():
+            index, rows_strength = self.grid.fire(x)
+            flat[rows] = index + rows[:, None] * self.grid.n_rules
+            strength[rows] = rows_strength
+            again = self.act_explore(flat[rows], strength[rows], standard_normal[rows], rows)
+            taken[rows], value[rows], exploration[rows] = again[:3]
+            return
+        lo, hi = self.output_limits
+        self._kernels.restart(
+            np.asarray(x, dtype=np.float64),
+            *self.grid.kernel_args,
+            rows,
+            self.grid.n_rules,
+            self._tables.reshape(2, -1),
+            self.sigma,
+            standard_normal,
+            float(lo),
+            float(hi),
+            self.clip_exploration,
+            flat,
+            strength,
+            value,
+            exploration,
+            taken,
+        )
 
     def flat_index(self, index: np.ndarray) -> np.ndarray:
         """(n_learners, 2^n) rule indices -> indices into the flattened weight tables."""
@@ -155,12 +258,19 @@ class FACL:
         """Critic V(s) = sum_l phi_l z_l. (n_learners,)"""
         return np.add.reduce(self.critic.ravel()[flat] * strength, axis=1)
 
-    def explore(self, u: np.ndarray, standard_normal: np.ndarray) -> np.ndarray:
-        """Action taken in training: u' = u + N(0, sigma), clipped to what the actuator accepts."""
-        return self.clip(u + self.sigma * standard_normal)
+    def explore(
+        self, u: np.ndarray, standard_normal: np.ndarray, sigma: np.ndarray | None = None
+    ) -> np.ndarray:
+        """Action taken in training: u' = u + N(0, sigma), clipped to what the actuator accepts
+        (``sigma``: the learners' own, or those of the rows given)."""
+        return self.clip(u + (self.sigma if sigma is None else sigma) * standard_normal)
 
     def exploration(
-        self, u: np.ndarray, taken: np.ndarray, standard_normal: np.ndarray
+        self,
+        u: np.ndarray,
+        taken: np.ndarray,
+        standard_normal: np.ndarray,
+        sigma: np.ndarray | None = None,
     ) -> np.ndarray:
         """The exploration term of the actor update: the clipped u' - u (this project's
         default), or the noise drawn, sigma N(0, 1), with ``clip_exploration`` off (the actuator
@@ -168,7 +278,7 @@ class FACL:
         update cannot push u further past a limit it already sits at."""
         if self.clip_exploration:
             return taken - u
-        return self.sigma * standard_normal
+        return (self.sigma if sigma is None else sigma) * standard_normal
 
     def clip(self, u: np.ndarray) -> np.ndarray:
         """``np.clip(u, *output_limits)`` as two ufunc calls (a third of its call overhead)."""

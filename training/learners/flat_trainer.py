@@ -28,6 +28,7 @@ from typing import TYPE_CHECKING, Any, Generic, Protocol, TypeVar, cast
 
 import numpy as np
 
+from altruism_mj.compiled_step import CompiledControl
 from altruism_mj.contract import BatchedGame, GameStep, Policy
 from altruism_mj.play import play
 from training.learners.discount import per_learning_step
@@ -173,16 +174,103 @@ def train_flat(
             f"run {r} (genes {dict(genes[r])}, episode {episode[r]})" for r in runs_hit
         )
 
-    # The hot loop: one control step of every active run per pass, a few dozen numpy calls on
-    # (runs, agents) arrays. While every run is active (all but the last episodes), the masks
-    # are skipped (None): they would select everything. A game with ``finished`` masks its
-    # finished agents every step instead.
+    def end_games(ended: np.ndarray, game_success: np.ndarray) -> np.ndarray:
+        """Book the games ``ended`` and return those that restart, after the last reset."""
+        nonlocal n_active, ids, learning
+        success[ended, episode[ended]] = game_success[ended]
+        episode_steps[ended, episode[ended]] = env.steps[ended]
+        episode[ended] += 1
+        if progress is not None:
+            progress(len(ended))
+        active[:] &= episode < episodes
+        restart = ended[episode[ended] < episodes]
+        if len(restart) < len(ended):  # some runs are done: mask them from now on
+            n_active = int(active.sum())
+            ids = all_runs[active]
+            if finished is None:
+                learning = np.repeat(active, agents)
+        if len(restart):
+            env.reset(restart, starts[restart, episode[restart]])
+        return restart
+
+    def learner_rows(games: np.ndarray) -> np.ndarray:
+        """The learners of ``games``, in order."""
+        return (agents * games[:, None] + np.arange(agents)).reshape(-1)
+
+    def refire(restart: np.ndarray, flat: np.ndarray, strength: np.ndarray) -> None:
+        """Fire the restarted games' first states into their rows (only they moved)."""
+        rows = learner_rows(restart)
+        index, strength_rows = grid.fire(observe(env)[rows])
+        flat[rows] = index + rows[:, None] * grid.n_rules
+        strength[rows] = strength_rows
+
+    def refill_noise() -> None:
+        for r, rng in enumerate(streams):  # once per NOISE_BLOCK steps, not per step
+            noise[:, agents * r : agents * (r + 1)] = rng.standard_normal((NOISE_BLOCK, agents))
+
     ids: np.ndarray | None = None
     learning: np.ndarray | None = None
+    if learner.kernels == "numba" and shape_action is None and isinstance(env, CompiledControl):
+        # The compiled control step: the core's advance() (actions in, rules and observations
+        # out) and the learner's learn_act() (fire, learn, act on the next state), one call
+        # each; the same numbers as the loop below, bit for bit (tests/test_kernels.py).
+        control = env.control
+        own_inputs = task.observe is None
+        inputs = control.observations.reshape(-1, n_inputs)  # a view: advance() refills it
+        reward = control.reward.reshape(-1)
+        refill_noise()
+        noise_pos = 1
+        taken, value, exploration, _ = facl.act_explore(flat, strength, noise[0])
+        check_finite(taken, control_step, describe, "action")
+        delta = np.empty(runs * agents)
+        finished_now = None
+        while n_active:
+            if finished is not None:  # learns from this step: its run trains, not finished
+                learning = (~finished(env) & active[:, None]).reshape(-1)
+            n_ended = env.advance(taken, ids)
+            env_steps += n_active * substeps
+            if noise_pos == NOISE_BLOCK:
+                refill_noise()
+                noise_pos = 0
+            if finished is not None:
+                finished_now = finished(env).reshape(-1)
+            drawn = noise[noise_pos]
+            noise_pos += 1
+            fine = facl.learn_act(
+                inputs if own_inputs else observe(env),
+                flat,
+                strength,
+                value,
+                exploration,
+                reward,
+                control.terminated,
+                drawn,
+                taken,
+                delta,
+                finished_now,
+                learning,
+            )
+            if not fine:  # the reference's order: this TD error, then the next action
+                check_finite(delta, control_step, describe, "TD error")
+                check_finite(taken, control_step + 1, describe, "action")
+            control_step += 1
+            if n_ended:
+                done = control.terminated | control.truncated
+                restart = end_games(np.flatnonzero(done), control.success)
+                if len(restart):  # their next action is of their first state
+                    rows = learner_rows(restart)
+                    x_rows = observe(env)[rows]
+                    facl.restart(x_rows, rows, drawn, flat, strength, value, exploration, taken)
+                    check_finite(taken, control_step, describe, "action")
+        return _trained(facl, genes, success, episode_steps, env_steps, start_time, substeps)
+
+    # The reference loop: one control step of every active run per pass, a few dozen numpy
+    # calls on (runs, agents) arrays (or three learner kernels and the core's step). While
+    # every run is active (all but the last episodes), the masks are skipped (None): they
+    # would select everything. A game with ``finished`` masks its finished agents every step.
     while n_active:
         if noise_pos == NOISE_BLOCK:
-            for r, rng in enumerate(streams):  # once per NOISE_BLOCK steps, not per step
-                noise[:, agents * r : agents * (r + 1)] = rng.standard_normal((NOISE_BLOCK, agents))
+            refill_noise()
             noise_pos = 0
         if finished is not None:  # learns from this step: its run trains, it has not finished
             learning = (~finished(env) & active[:, None]).reshape(-1)
@@ -213,32 +301,28 @@ def train_flat(
         )
         check_finite(delta, control_step, describe, "TD error")
         control_step += 1
-
         if any_done:
-            ended = np.flatnonzero(done)
-            success[ended, episode[ended]] = step.success[ended]
-            episode_steps[ended, episode[ended]] = env.steps[ended]
-            episode[ended] += 1
-            if progress is not None:
-                progress(len(ended))
-            active &= episode < episodes
-            restart = ended[episode[ended] < episodes]
-            if len(restart) < len(ended):  # some runs are done: mask them from now on
-                n_active = int(active.sum())
-                ids = all_runs[active]
-                if finished is None:
-                    learning = np.repeat(active, agents)
+            restart = end_games(np.flatnonzero(done), step.success)
             if len(restart):
-                env.reset(restart, starts[restart, episode[restart]])
-                rows = (agents * restart[:, None] + np.arange(agents)).reshape(-1)
-                index, strength_rows = grid.fire(observe(env)[rows])
-                flat_next[rows] = index + rows[:, None] * grid.n_rules  # only they moved
-                strength_next[rows] = strength_rows
+                refire(restart, flat_next, strength_next)
         flat, strength = flat_next, strength_next
+    return _trained(facl, genes, success, episode_steps, env_steps, start_time, substeps)
 
+
+def _trained(
+    facl: FACL,
+    genes: Sequence[dict[str, float]],
+    success: np.ndarray,
+    episode_steps: np.ndarray,
+    env_steps: int,
+    start_time: float,
+    substeps: int,
+) -> TrainedBatch:
+    """The batch's result: weights as (runs, agents, n_rules), every episode's outcome."""
+    runs = len(genes)
     return TrainedBatch(
-        actor=facl.actor.reshape(runs, agents, -1).copy(),
-        critic=facl.critic.reshape(runs, agents, -1).copy(),
+        actor=facl.actor.reshape(runs, -1, facl.grid.n_rules).copy(),
+        critic=facl.critic.reshape(runs, -1, facl.grid.n_rules).copy(),
         genes=[dict(m) for m in genes],
         success=success,
         episode_steps=episode_steps,

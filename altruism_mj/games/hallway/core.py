@@ -37,6 +37,7 @@ from types import ModuleType
 
 import numpy as np
 
+from altruism_mj.compiled_step import ControlResult
 from altruism_mj.config import setting
 from altruism_mj.contract import GameStep
 from altruism_mj.games.clock import GameClock
@@ -145,6 +146,48 @@ class HallwayBatch(SliderLockstep):
     def __init__(self, n_envs: int, config: HallwayConfig, nthread: int = 0):
         super().__init__(n_envs, config, build_model(config), nthread)
         self._ones = np.ones((1, 2))
+        (self._x0, self._x1), self._closeness = np.empty((2, n_envs, 2)), np.empty(n_envs)
+        self._terms, self._flags = np.empty((7, n_envs, 2)), np.zeros((3, n_envs), dtype=bool)
+        self._obs = np.empty((n_envs, 2, 4))
+        terminated, truncated, together = self._flags
+        self.control = ControlResult(self._terms[0], terminated, truncated, together, self._obs)
+        self._ctrl_columns = self.sim.state_columns("ctrl", self._u_ids)
+        self._x_columns = self.sim.state_columns("qpos", self.x_address)
+
+    def advance(self, force: np.ndarray, ids: np.ndarray | None = None) -> int:
+        """:meth:`step` and :meth:`observations` in three compiled calls and numpy's exp (the
+        :class:`~altruism_mj.compiled_step.CompiledControl` seam); results in :attr:`control`.
+        ``force`` is (n_envs * 2,). Returns how many races ended."""
+        rules, cfg, state = _rules(), self.config, self.sim.state
+        closeness = self._closeness
+        rules.apply_action(state, self._ctrl_columns, self._x_columns, force, self._x0)
+        self.sim.step(ids)
+        rules.read_positions(state, self._x_columns, cfg.proximity_width, self._x1, closeness)
+        np.exp(closeness, out=closeness)  # numpy's exp, as the reference (see rules.py)
+        moving = self._false
+        if ids is not None:
+            moving = np.zeros(self.n_envs, dtype=bool)
+            moving[ids] = True
+        return rules.judge(
+            self._x0,
+            self._x1,
+            self.w,
+            closeness,
+            self.steps,
+            moving,
+            ids is not None,
+            self._max_steps,
+            cfg.hall_length,
+            cfg.proximity_gain,
+            cfg.together_distance,
+            cfg.reward_together,
+            cfg.reward_alone,
+            self._terms,
+            self._flags,
+            state,
+            self._obs_columns,
+            self._obs,
+        )
 
     def step(self, force: np.ndarray, ids: np.ndarray | None = None) -> HallwayStep:
         """Apply ``force`` (n_envs, 2) for one control period to ``ids`` (default all).

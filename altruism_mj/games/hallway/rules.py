@@ -111,6 +111,67 @@ def rules(
         flags[2, e] = together
 
 
+@kernel
+def apply_action(
+    state: np.ndarray, ctrl_columns: np.ndarray, x_columns: np.ndarray, force: np.ndarray,
+    x0: np.ndarray,
+) -> None:  # fmt: skip
+    """Before the physics: ``force`` (n * 2,) into the actuators' state columns, and the
+    positions the step starts from into ``x0`` (n, 2)."""
+    for e in range(state.shape[0]):
+        for a in range(2):
+            state[e, ctrl_columns[a]] = force[2 * e + a]
+            x0[e, a] = state[e, x_columns[a]]
+
+
+@kernel
+def read_positions(
+    state: np.ndarray, x_columns: np.ndarray, width: float, x1: np.ndarray, exponent: np.ndarray
+) -> None:
+    """After the physics: the positions ``x1`` (n, 2) and :func:`gap_exponent` of them."""
+    for e in range(state.shape[0]):
+        for a in range(2):
+            x1[e, a] = state[e, x_columns[a]]
+    gap_exponent(x1, width, exponent)
+
+
+@kernel
+def judge(
+    x0: np.ndarray,
+    x1: np.ndarray,
+    w: np.ndarray,
+    closeness: np.ndarray,
+    steps: np.ndarray,
+    moving: np.ndarray,
+    masked: bool,
+    max_steps: int,
+    length: float,
+    gain: float,
+    together_distance: float,
+    reward_together: float,
+    reward_alone: float,
+    terms: np.ndarray,
+    flags: np.ndarray,
+    state: np.ndarray,
+    obs_columns: np.ndarray,
+    obs: np.ndarray,
+) -> int:
+    """:func:`rules`, then the observations (n, 2, 4) of
+    :meth:`~altruism_mj.games.lockstep.SliderLockstep.observations` from the state rows;
+    returns how many games ended (terminated or truncated)."""
+    rules(x0, x1, w, closeness, steps, moving, masked, max_steps, length, gain,
+          together_distance, reward_together, reward_alone, terms, flags)  # fmt: skip
+    ended = 0
+    for e in range(state.shape[0]):
+        if flags[0, e] or flags[1, e]:
+            ended += 1
+        for a in range(2):
+            for k in range(4):
+                obs[e, a, k] = state[e, obs_columns[a, k]]
+            obs[e, a, 2] = obs[e, a, 2] - obs[e, a, 0]
+    return ended
+
+
 def compile_all() -> None:
     """Compile (or load from the disk cache) both kernels for their float64 signatures."""
     x, f = np.zeros((1, 2)), np.zeros(1)
@@ -118,3 +179,9 @@ def compile_all() -> None:
     flags = np.zeros((3, 1), dtype=np.bool_)
     rules(x, x, f, f, np.zeros(1, np.int64), flags[0], False, 1, 1.0, 1.0, 1.0, 1.0, 1.0,
           np.zeros((7, 1, 2)), flags)  # fmt: skip
+    state, columns = np.zeros((1, 8)), np.zeros(2, np.int64)
+    apply_action(state, columns, columns, f, x)
+    read_positions(state, columns, 1.0, x, f)
+    obs_columns, obs = np.zeros((2, 4), np.int64), np.zeros((1, 2, 4))
+    judge(x, x, f, f, np.zeros(1, np.int64), flags[0], False, 1, 1.0, 1.0, 1.0, 1.0, 1.0,
+          np.zeros((7, 1, 2)), flags, state, obs_columns, obs)  # fmt: skip
