@@ -111,6 +111,16 @@ class PlanarDriver:
         self._y = sim.joint_qpos_address([f"{a}/{slide_y}" for a in agents])
         self._vxd = sim.joint_dof_address([f"{a}/{slide_x}" for a in agents])
         self._vyd = sim.joint_dof_address([f"{a}/{slide_y}" for a in agents])
+        # (agents, 2) state columns of each robot's x and y slides, for xy() in one gather (a
+        # batch's state rows; the bench's caller-owned rows have none and use qpos)
+        self._xy_columns = self._velocity_columns = None
+        if hasattr(sim, "state_columns"):
+            self._xy_columns = np.stack(
+                [sim.state_columns("qpos", self._x), sim.state_columns("qpos", self._y)], axis=-1
+            )
+            self._velocity_columns = np.stack(
+                [sim.state_columns("qvel", self._vxd), sim.state_columns("qvel", self._vyd)], -1
+            )
         data = mujoco.MjData(sim.model)  # once: where qpos = 0 puts each robot
         mujoco.mj_kinematics(sim.model, data)
         bases = [
@@ -122,8 +132,15 @@ class PlanarDriver:
 
     def xy(self, ids: np.ndarray | None = None) -> np.ndarray:
         """(n_envs, n_agents, 2) world position, m (rows ``ids`` only when given)."""
-        qpos = self.sim.qpos if ids is None else self.sim.qpos[ids]
-        return np.stack([qpos[:, self._x], qpos[:, self._y]], axis=-1) + self.origin
+        columns = self._xy_columns
+        if columns is None:
+            qpos = self.sim.qpos if ids is None else self.sim.qpos[ids]
+            return np.stack([qpos[:, self._x], qpos[:, self._y]], axis=-1) + self.origin
+        # one gather of the slides' columns (a copy), then the origin added in place: the
+        # same numbers as stacking the two qpos columns and adding it
+        state = self.sim.state
+        xy = state.take(columns, axis=1) if ids is None else state[ids[:, None, None], columns]
+        return np.add(xy, self.origin, out=xy)
 
     def yaw(self) -> np.ndarray:
         """(n_envs, n_agents) body yaw, rad (unwrapped)."""
@@ -146,8 +163,12 @@ class PlanarDriver:
 
     def velocity(self, ids: np.ndarray | None = None) -> np.ndarray:
         """(n_envs, n_agents, 2) world-frame velocity, m/s (rows ``ids`` only when given)."""
-        qvel = self.sim.qvel if ids is None else self.sim.qvel[ids]
-        return np.stack([qvel[:, self._vxd], qvel[:, self._vyd]], axis=-1)
+        columns = self._velocity_columns
+        if columns is None:
+            qvel = self.sim.qvel if ids is None else self.sim.qvel[ids]
+            return np.stack([qvel[:, self._vxd], qvel[:, self._vyd]], axis=-1)
+        state = self.sim.state
+        return state.take(columns, axis=1) if ids is None else state[ids[:, None, None], columns]
 
     def place(self, ids: np.ndarray, xy: np.ndarray) -> None:
         """Put the robots of environments ``ids`` at ``xy`` (len(ids), n_agents, 2)."""

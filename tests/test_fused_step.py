@@ -206,3 +206,21 @@ def test_the_state_row_reset_is_mujocos_reset(timestep):
         assert same(rows_reset.sim.state, mujoco_reset.sim.state)
         resets += len(done)
     assert resets > 0
+
+
+def test_the_planar_driver_reads_poses_in_one_gather():
+    """xy() and velocity() gather the slides' state columns: the numbers of the qpos reads."""
+    from altruism_mj.games.stag_hunt import StagHuntBatch, StagHuntConfig
+
+    env = StagHuntBatch(7, StagHuntConfig())
+    rng = np.random.default_rng(0)
+    env.sim.qpos[:] = rng.normal(0, 3, env.sim.qpos.shape)
+    env.sim.qvel[:] = rng.normal(0, 3, env.sim.qvel.shape)
+    d = env.driver
+    ids = np.array([0, 3, 6])
+    for rows in (None, ids):
+        qpos = env.sim.qpos if rows is None else env.sim.qpos[rows]
+        qvel = env.sim.qvel if rows is None else env.sim.qvel[rows]
+        xy = np.stack([qpos[:, d._x], qpos[:, d._y]], axis=-1) + d.origin
+        v = np.stack([qvel[:, d._vxd], qvel[:, d._vyd]], axis=-1)
+        assert same(d.xy(rows), xy) and same(d.velocity(rows), v)
