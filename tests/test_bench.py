@@ -23,6 +23,8 @@ FIELDS = (
     "paper_ga_cpu_hours",
     "paper_ga_wall_hours_64_cores",
     "targets_met",
+    "batch_per_control_period",
+    "ratio_batch_per_control_period",
 )
 
 
@@ -39,14 +41,15 @@ def test_bench_runs_and_writes_every_field(tmp_path):
     for game, row in report["games"].items():
         for key in FIELDS:
             assert key in row, (game, key)
-        for key in (*FIELDS[:5], "paper_ga_cpu_hours", "paper_ga_wall_hours_64_cores"):
+        numbers = (*FIELDS[:5], "paper_ga_cpu_hours", "paper_ga_wall_hours_64_cores", *FIELDS[-2:])
+        for key in numbers:
             assert np.isfinite(row[key]) and row[key] > 0, (game, key)
         assert row["batch"] == 4  # the quick GA's members_per_batch
         assert row["limit_method"] in ("batch", "rollout")
         assert row["missing"] == {}  # scene, naive baseline and both configs all found
         assert game in result.stdout
     assert report["games"]["room"]["substeps"] == 10  # the room's physics: 0.02 s, 0.2 s
-    assert "train/limit" in result.stdout
+    assert "train/limit" in result.stdout and "Batch@period" in result.stdout
     compiled = report["compile"]  # the kernels' first call, cold and warm cache
     assert compiled["cold"]["seconds"] > 0 and compiled["warm"]["seconds"] > 0
     assert "kernels' first call" in result.stdout

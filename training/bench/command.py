@@ -26,7 +26,7 @@ from training.bench.game import (
     read_experiment,
     shipped_config,
 )
-from training.bench.limit import physics_limit
+from training.bench.limit import batch_per_control_period, physics_limit
 from training.bench.report import (
     NO_PROJECTION,
     TARGET_RATIO_LIMIT,
@@ -84,7 +84,13 @@ def bench_one(
         missing["limit"] = f"no bench scene (altruism_mj.games.{name}.bench_scene): no limit"
     else:
         say(f"{name}: physics limit ({workers} threads) ...")
-        limit = physics_limit(game.scene(exp.game), seconds, workers)
+        scene = game.scene(exp.game)
+        limit = physics_limit(scene, seconds, workers)
+        n_envs = batch * getattr(exp.learner, "games_per_run", 1)  # the trainer's batch
+        say(f"{name}: Batch at the trainer's size ({n_envs}), one control period a call ...")
+        limit["batch_per_control_period"] = batch_per_control_period(
+            scene, n_envs, seconds / 2, workers
+        )
     trained: dict[str, Any] | None = None
     by_kernels: dict[str, list[float]] = {}  # every timing of each backend, in run order
     why = unsendable(exp)
@@ -116,6 +122,8 @@ def bench_one(
         "limit_steps_per_s": limit["steps_per_s"] if limit else None,
         "limit_method": limit["method"] if limit else None,
         "limit_by_method": limit["by_method"] if limit else None,
+        # what a trainer stepping through Batch can reach (not part of the limit)
+        "batch_per_control_period": limit["batch_per_control_period"] if limit else None,
         "train_steps_per_s": trained["steps_per_s"] if trained else None,
         "train_steps_per_s_per_worker": trained["per_worker"] if trained else None,
         "train_kernels": backends[0],
@@ -126,6 +134,11 @@ def bench_one(
         "naive_steps_per_s_per_worker": naive["per_worker"] if naive else None,
     }
     row.update(ratios(row["limit_steps_per_s"], row["train_steps_per_s"], row["naive_steps_per_s"]))
+    row["ratio_batch_per_control_period"] = (
+        None
+        if trained is None or limit is None
+        else row["train_steps_per_s"] / row["batch_per_control_period"]
+    )
     row.update(NO_PROJECTION)
     if trained is not None:
         paper, paper_path = read_experiment(game, "paper", paper_config)

@@ -134,6 +134,10 @@ def _si(x: float | None) -> str:
     return f"{x:.0f}"
 
 
+def _ratio(x: float | None) -> str:
+    return "-" if x is None else f"{x:.2f}"
+
+
 def format_table(report: dict[str, Any]) -> str:
     """The bench table, then the bound limit / naive and what each game lacked."""
     m = report["machine"]
@@ -143,7 +147,8 @@ def format_table(report: dict[str, Any]) -> str:
         "physics steps per second; training and naive summed over the workers",
         "",
         f"{'game':10} {'batch':>5} {'workers':>7} {'limit':>10} {'training':>10} {'naive':>10} "
-        f"{'train/limit':>11} {'train/naive':>11} {'paper GA CPU-h':>14} {'wall, 64 cores':>14}",
+        f"{'train/limit':>11} {'train/naive':>11} {'paper GA CPU-h':>14} {'wall, 64 cores':>14} "
+        f"{'Batch@period':>12} {'train/it':>8}",
     ]
     for name, g in report["games"].items():
         met = g["targets_met"]
@@ -164,8 +169,14 @@ def format_table(report: dict[str, Any]) -> str:
             f"{_si(g['train_steps_per_s']):>10} {_si(g['naive_steps_per_s']):>10} "
             f"{rl} {rn:>11} "
             f"{'-' if cpu_h is None else f'{cpu_h:,.0f}':>14} "
-            f"{'-' if wall is None else f'{wall:,.1f} h':>14}"
+            f"{'-' if wall is None else f'{wall:,.1f} h':>14} "
+            f"{_si(g.get('batch_per_control_period')):>12} "
+            f"{_ratio(g.get('ratio_batch_per_control_period')):>8}"
         )
+    lines.append(
+        "Batch@period: Batch at the trainer's size, one control period a call, one per worker "
+        "(what a trainer stepping through Batch can reach; train/it: training / that)"
+    )
     lines.extend(_kernel_lines(report))
     for name, g in report["games"].items():
         if g.get("ratio_naive_bound") is not None:
