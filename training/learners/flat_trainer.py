@@ -12,11 +12,14 @@ starts from its own stream, so its result depends only on its genes and seed, ne
 other runs share the batch. Every flat game's genes are one discount per agent
 (``gamma_genes``), ``w`` (the core's self-interest weight) and ``sigma`` (the noise std).
 
-Speed: a control step of every run is one pass of the loop below, whatever R is; nothing loops
-in Python over runs, agents or rules in it. The learner's part is three calls (fire and V(s'),
-act and explore, learn), each one compiled kernel with ``learner.kernels = "numba"`` or a few
-numpy calls with ``"numpy"`` (the reference); the core's step is the rest. See the comments
-there for what keeps it short.
+Speed: a control step of every run is one pass of a loop, whatever R is; nothing loops in
+Python over runs, agents or rules in it. With ``learner.kernels = "numba"`` and a core that
+offers :class:`~altruism_mj.compiled_step.CompiledControl` (the hallway), a pass is two calls:
+the core's ``advance`` (actions in; physics, rules and observations out) and the learner's
+``FACL.learn_act`` (fire the next state, the TD step, act on the next state). Otherwise it is
+the reference loop: three learner calls (fire and V(s'), act and explore, learn), each one
+compiled kernel with ``"numba"`` or a few numpy calls with ``"numpy"``, and the core's
+``step``. Both loops give the same numbers bit for bit (``tests/test_fused_step.py``).
 """
 
 from __future__ import annotations
