@@ -224,3 +224,56 @@ def test_the_planar_driver_reads_poses_in_one_gather():
         xy = np.stack([qpos[:, d._x], qpos[:, d._y]], axis=-1) + d.origin
         v = np.stack([qvel[:, d._vxd], qvel[:, d._vyd]], axis=-1)
         assert same(d.xy(rows), xy) and same(d.velocity(rows), v)
+
+
+def _planar_cases():
+    from altruism_mj.games.room import RoomBatch, RoomConfig
+    from altruism_mj.games.room import random_action as room_action
+    from altruism_mj.games.room_contact import RoomContactBatch, RoomContactConfig
+    from altruism_mj.games.stag_hunt import StagHuntBatch, StagHuntConfig
+    from altruism_mj.games.stag_hunt import random_action as stag_action
+
+    return {
+        "stag_hunt": (StagHuntBatch, StagHuntConfig(), stag_action),
+        "room": (RoomBatch, RoomConfig(), room_action),
+        "room_diff_drive": (
+            RoomBatch,
+            RoomConfig(robot="diff_drive", timestep=0.002),
+            room_action,
+        ),
+        "room_contact": (RoomContactBatch, RoomContactConfig(), room_action),
+    }
+
+
+@pytest.mark.parametrize("case", ["stag_hunt", "room", "room_diff_drive", "room_contact"])
+def test_the_planar_games_state_row_reset_is_mujocos_reset(case):
+    """Each core's reset through ``Lockstep.clear`` (state rows) against the same reset with
+    MuJoCo's reset before it and mj_forward after it, as the cores did: the same physics and
+    rules afterwards, byte for byte."""
+    core, config, random_action = _planar_cases()[case]
+    n = 4
+    rows_reset, mujoco_reset = core(n, config), core(n, config)
+
+    def reset_through_mujoco(ids, starts):
+        mujoco_reset.sim.reset(ids)  # mj_resetData: the rows are then already clear()'s
+        type(mujoco_reset).reset(mujoco_reset, ids, starts)
+        mujoco_reset.sim.forward(ids)
+
+    mujoco_reset.reset = reset_through_mujoco
+    rng = np.random.default_rng(4)
+    everyone = np.arange(n)
+    starts = rows_reset.sample_starts(rng, n)
+    for env in (rows_reset, mujoco_reset):
+        env.reset(everyone, starts)
+    assert same(rows_reset.sim.state, mujoco_reset.sim.state)
+    for step in range(12):
+        action = random_action(rng, rows_reset)
+        a, b = rows_reset.step(action), mujoco_reset.step(action)
+        assert same(rows_reset.sim.state, mujoco_reset.sim.state), step
+        assert same(a.reward, b.reward) and same(a.terminated, b.terminated)
+        if step % 4 == 1:
+            ids = np.flatnonzero(rng.random(n) < 0.5)
+            again = rows_reset.sample_starts(rng, len(ids))
+            for env in (rows_reset, mujoco_reset):
+                env.reset(ids, again)
+            assert same(rows_reset.sim.state, mujoco_reset.sim.state)

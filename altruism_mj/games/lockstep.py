@@ -26,6 +26,21 @@ class Lockstep:
         self.sim = BatchedSim(model, n_envs, config.substeps, nthread=nthread)
         self.w = np.full(n_envs, 0.5)
         self.steps = np.zeros(n_envs, dtype=np.int64)
+        # the state row a reset to the model's defaults leaves (at rest, no control): clear()
+        self.sim.reset(np.arange(n_envs))
+        self._reset_row = self.sim.state[0].copy()
+
+    def clear(self, ids: np.ndarray) -> None:
+        """Reset environments ``ids`` to the model's defaults by writing their state rows; the
+        caller then writes the start (qpos, controls).
+
+        A simulation is its state row (``mujoco.batch`` loads it into an MjData at every call),
+        so the row a model-default reset leaves is the whole reset: MuJoCo's own reset and
+        forward (about 100 us a call) give the same next steps bit for bit
+        (``tests/test_fused_step.py``). The derived fields (xpos, contacts) are then those of
+        the last call until the next step: no core reads them between a reset and a step.
+        """
+        self.sim.state[ids] = self._reset_row
 
     def time(self) -> np.ndarray:
         """(n_envs,) seconds since each environment's episode began."""
@@ -96,9 +111,6 @@ class SliderLockstep(Lockstep):
             [[x_col[i], v_col[i], x_col[1 - i], v_col[1 - i]] for i in range(2)]
         )
         self._x_state_columns = x_col
-        # the state row a reset to the model's defaults leaves (at rest, no control): see reset()
-        self.sim.reset(np.arange(n_envs))
-        self._reset_row = self.sim.state[0].copy()
 
     def positions(self) -> np.ndarray:
         """(n_envs, 2) x of the two agents, m."""
@@ -119,21 +131,13 @@ class SliderLockstep(Lockstep):
         return np.concatenate([self.positions(), self.velocities()], axis=1)
 
     def reset(self, ids: np.ndarray, starts: np.ndarray) -> None:
-        """Put environments ``ids`` at rest at x = ``starts`` (len(ids), 2).
-
-        The state rows are written directly: a simulation is its state row (``mujoco.batch``
-        loads it into an MjData at every call), so the row a model-default reset leaves, with
-        the two x written, is the whole reset. MuJoCo's own reset and forward would cost about
-        100 us a call, a tenth of a hallway training at the GA's batch, and give the same next
-        steps bit for bit (``tests/test_fused_step.py``); the sliders' derived fields are never
-        read between a reset and the next step.
-        """
+        """Put environments ``ids`` at rest at x = ``starts`` (len(ids), 2): :meth:`clear`,
+        then the two x written into the state rows."""
         ids = np.asarray(ids, dtype=np.int64)
         if not len(ids):
             return
-        state = self.sim.state
-        state[ids] = self._reset_row
-        state[ids[:, None], self._x_state_columns] = starts
+        self.clear(ids)
+        self.sim.state[ids[:, None], self._x_state_columns] = starts
         self.steps[ids] = 0
 
     def sample_starts(self, rng: np.random.Generator, n: int) -> np.ndarray:

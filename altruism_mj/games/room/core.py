@@ -436,7 +436,8 @@ class RoomBatch(PlanarLockstep):
                 self._judge(far_ids, xy0[~near], 0, cfg.substeps)
             if len(near_ids):
                 self.near_steps += len(near_ids)
-                whole = None if len(near_ids) == self.n_envs else near_ids
+                # int32, as mujoco.batch takes ids: converted once, not at every physics step
+                whole = None if len(near_ids) == self.n_envs else near_ids.astype(np.int32)
                 xy_prev = xy0[near]
                 for k in range(cfg.substeps):  # over physics steps, not environments
                     self.sim.batch.step(whole, nstep=1)
@@ -623,11 +624,8 @@ def reset_in_room(core: PlanarLockstep, ids: np.ndarray, starts: np.ndarray) -> 
     if not len(ids):
         return ids
     starts = np.asarray(starts, dtype=np.float64).reshape(len(ids), N_ROBOTS, 2)
-    core.sim.reset(ids)
-    core.sim.ctrl[ids] = 0.0
-    core.sim.qvel[ids] = 0.0
+    core.clear(ids)  # at rest, no control
     core.driver.set_pose(ids, starts, np.full(starts.shape[:2], np.pi / 2))  # facing north
-    core.sim.forward(ids)
     core.steps[ids] = 0
     core.in_room[ids] = True  # type: ignore[attr-defined]
     core.exit_rank[ids] = -1  # type: ignore[attr-defined]

@@ -272,11 +272,8 @@ class StagHuntBatch(PlanarLockstep):
         if not len(ids):
             return
         starts = np.asarray(starts, dtype=np.float64).reshape(len(ids), 3, 2)
-        self.sim.reset(ids)
+        self.clear(ids)  # at rest, no control
         self.driver.place(ids, starts)
-        self.sim.qvel[ids] = 0.0
-        self.sim.ctrl[ids] = 0.0
-        self.sim.forward(ids)
         self.steps[ids] = 0
         self.committed[ids] = NONE
         self.arrival_step[ids] = -1
