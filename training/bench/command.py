@@ -26,7 +26,7 @@ from training.bench.game import (
     read_experiment,
     shipped_config,
 )
-from training.bench.limit import batch_per_control_period, physics_limit
+from training.bench.limit import physics_limit
 from training.bench.report import (
     NO_PROJECTION,
     TARGET_RATIO_LIMIT,
@@ -39,6 +39,7 @@ from training.bench.report import (
 )
 from training.bench.workers import (
     GameUnreachable,
+    batch_period_throughput,
     naive_throughput,
     training_throughput,
     unsendable,
@@ -84,13 +85,15 @@ def bench_one(
         missing["limit"] = f"no bench scene (altruism_mj.games.{name}.bench_scene): no limit"
     else:
         say(f"{name}: physics limit ({workers} threads) ...")
-        scene = game.scene(exp.game)
-        limit = physics_limit(scene, seconds, workers)
+        limit = physics_limit(game.scene(exp.game), seconds, workers)
         n_envs = batch * getattr(exp.learner, "games_per_run", 1)  # the trainer's batch
-        say(f"{name}: Batch at the trainer's size ({n_envs}), one control period a call ...")
-        limit["batch_per_control_period"] = batch_per_control_period(
-            scene, n_envs, seconds / 2, workers
-        )
+        say(f"{name}: Batch of {n_envs}, a control period a call, on {workers} process(es) ...")
+        try:
+            period = batch_period_throughput(name, exp, n_envs, seconds / 2, workers)
+            limit["batch_per_control_period"] = period["steps_per_s"]
+        except GameUnreachable as exc:
+            limit["batch_per_control_period"] = None
+            missing["batch_per_control_period"] = f"Batch@period not measured: {exc}"
     trained: dict[str, Any] | None = None
     by_kernels: dict[str, list[float]] = {}  # every timing of each backend, in run order
     why = unsendable(exp)
@@ -134,10 +137,9 @@ def bench_one(
         "naive_steps_per_s_per_worker": naive["per_worker"] if naive else None,
     }
     row.update(ratios(row["limit_steps_per_s"], row["train_steps_per_s"], row["naive_steps_per_s"]))
+    period = row["batch_per_control_period"]
     row["ratio_batch_per_control_period"] = (
-        None
-        if trained is None or limit is None
-        else row["train_steps_per_s"] / row["batch_per_control_period"]
+        None if trained is None or not period else row["train_steps_per_s"] / period
     )
     row.update(NO_PROJECTION)
     if trained is not None:

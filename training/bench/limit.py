@@ -4,18 +4,16 @@ Every simulation holds the constant control its scene drew from a training-like 
 faster of ``mujoco.batch.Batch`` and ``mujoco.rollout`` on ``threads`` threads, 64 simulations
 per thread, whole control periods of about 100 steps per call.
 
-Beside it, and not part of it: ``batch_per_control_period``, what a trainer stepping through
-``Batch`` can reach at most. One ``Batch`` per thread of the trainer's own size (its
+Beside it, and not part of it: :func:`batch_per_control_period`, what a trainer stepping
+through ``Batch`` can reach at most: a one-thread ``Batch`` of the trainer's own size (its
 environments), one control period per call, as a trainer must step (it changes the controls
-every period), each thread on its own batch as each training process is. The gap between the
-limit and it is MuJoCo's (the per-call cost and ``Batch`` against ``rollout``); the gap between
-it and the training is the trainer's.
+every period), one per worker process, as the trainings run. The gap between the limit and it
+is MuJoCo's (the per-call cost, and ``Batch`` against ``rollout``); the gap between it and the
+training is the trainer's.
 """
 
 from __future__ import annotations
 
-import threading
-import time
 from collections.abc import Callable
 from typing import Any
 
@@ -31,40 +29,19 @@ def _rate(call: Callable[[], Any], steps_per_call: int, seconds: float) -> float
     return calls * steps_per_call / elapsed
 
 
-def batch_per_control_period(scene: BenchScene, n_envs: int, seconds: float, threads: int) -> float:
-    """Physics steps per second of ``threads`` threads, each stepping its own one-thread
-    ``Batch`` of ``n_envs`` simulations one control period (``substeps``) per call, at once
-    (``Batch.step`` releases the GIL), summed."""
+def batch_per_control_period(scene: BenchScene, n_envs: int, seconds: float, seed: int) -> float:
+    """Physics steps per second of one one-thread ``Batch`` of ``n_envs`` simulations stepping
+    one control period (``substeps``) per call: one training process's ceiling. The bench runs
+    one per worker, each in its own process (:mod:`training.bench.workers`)."""
     import mujoco
     import mujoco.batch
 
-    model, substeps = scene.model, scene.substeps
-    batches = []
-    for k in range(threads):
-        sims = mujoco.batch.Batch(model, n_envs, nthread=1, persistent=True)
-        sims.reset()
-        scene.randomize(sims.bind("qpos"), sims.bind("ctrl"), np.random.default_rng(k))
-        sims.forward()
-        batches.append(sims)
-    rates = [0.0] * threads
-    barrier = threading.Barrier(threads)
-
-    def run(k: int) -> None:
-        sims = batches[k]
-        sims.step(None, substeps)  # warm-up
-        barrier.wait()
-        calls, started = 0, time.perf_counter()
-        while time.perf_counter() - started < seconds:
-            sims.step(None, substeps)
-            calls += 1
-        rates[k] = calls * n_envs * substeps / (time.perf_counter() - started)
-
-    workers = [threading.Thread(target=run, args=(k,)) for k in range(threads)]
-    for w in workers:
-        w.start()
-    for w in workers:
-        w.join()
-    return sum(rates)
+    sims = mujoco.batch.Batch(scene.model, n_envs, nthread=1, persistent=True)
+    sims.reset()
+    scene.randomize(sims.bind("qpos"), sims.bind("ctrl"), np.random.default_rng(seed))
+    sims.forward()
+    substeps = scene.substeps
+    return _rate(lambda: sims.step(None, substeps), n_envs * substeps, seconds)
 
 
 def physics_limit(

@@ -113,7 +113,18 @@ def _worker(job: dict[str, Any], barrier: Any, results: Any) -> None:
     """One measurement in a fresh process: wait for the others, then run; put a dict."""
     try:
         exp = job["exp"]
-        if job["kind"] == "naive":
+        if job["kind"] == "batch_period":
+            from training.bench.game import find_bench_scene
+            from training.bench.limit import batch_per_control_period
+
+            bench_scene = find_bench_scene(job["game"])
+            if bench_scene is None:
+                raise GameUnreachable(f"a worker process cannot find game '{job['game']}'")
+            scene = bench_scene(exp.game)
+            barrier.wait()
+            rate = batch_per_control_period(scene, job["n_envs"], job["seconds"], job["seed"])
+            results.put({"steps_per_s": rate})
+        elif job["kind"] == "naive":
             module = import_module(job["naive"])
             barrier.wait()
             out = module.train_naive(exp, job["seconds"], job["seed"])
@@ -193,6 +204,20 @@ def training_throughput(
         "seconds": max(s["seconds"] for s in samples),
         "episode_seconds": mean_episode,
     }
+
+
+def batch_period_throughput(
+    game: str, exp: Any, n_envs: int, seconds: float, workers: int
+) -> dict[str, Any]:
+    """:func:`~training.bench.limit.batch_per_control_period` on ``workers`` processes at once
+    (as the trainings run), summed."""
+    jobs = [
+        {"kind": "batch_period", "game": game, "exp": exp, "n_envs": n_envs,
+         "seconds": seconds, "seed": w}
+        for w in range(workers)
+    ]  # fmt: skip
+    rates = [s["steps_per_s"] for s in run_parallel(jobs)]
+    return {"steps_per_s": sum(rates), "per_worker": rates}
 
 
 def naive_throughput(naive: str, exp: Any, seconds: float, workers: int) -> dict[str, Any]:
