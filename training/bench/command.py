@@ -125,7 +125,7 @@ def bench_one(
         "limit_steps_per_s": limit["steps_per_s"] if limit else None,
         "limit_method": limit["method"] if limit else None,
         "limit_by_method": limit["by_method"] if limit else None,
-        # what a trainer stepping through Batch can reach (not part of the limit)
+        # the scene on Batch at the trainer's granularity (not part of the limit)
         "batch_per_control_period": limit["batch_per_control_period"] if limit else None,
         "train_steps_per_s": trained["steps_per_s"] if trained else None,
         "train_steps_per_s_per_worker": trained["per_worker"] if trained else None,

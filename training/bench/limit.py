@@ -4,12 +4,12 @@ Every simulation holds the constant control its scene drew from a training-like 
 faster of ``mujoco.batch.Batch`` and ``mujoco.rollout`` on ``threads`` threads, 64 simulations
 per thread, whole control periods of about 100 steps per call.
 
-Beside it, and not part of it: :func:`batch_per_control_period`, what a trainer stepping
-through ``Batch`` can reach at most: a one-thread ``Batch`` of the trainer's own size (its
-environments), one control period per call, as a trainer must step (it changes the controls
-every period), one per worker process, as the trainings run. The gap between the limit and it
-is MuJoCo's (the per-call cost, and ``Batch`` against ``rollout``); the gap between it and the
-training is the trainer's.
+Beside it, and not part of it: :func:`batch_per_control_period`, the same scene on a
+one-thread ``Batch`` of the trainer's own size (its environments), one control period per
+call, as a trainer must step (it changes the controls every period), one per worker process,
+as the trainings run: the limit at the trainer's granularity. It is not a ceiling on the
+training: the bench scene's robots all drive from random poses, while a training's are often
+at rest, parked or committed, whose physics costs less (measured: training / it 1.1 to 1.2).
 """
 
 from __future__ import annotations

@@ -174,8 +174,9 @@ def format_table(report: dict[str, Any]) -> str:
             f"{_ratio(g.get('ratio_batch_per_control_period')):>8}"
         )
     lines.append(
-        "Batch@period: Batch at the trainer's size, one control period a call, one per worker "
-        "(what a trainer stepping through Batch can reach; train/it: training / that)"
+        "Batch@period: the scene on Batch at the trainer's size, one control period a call, one "
+        "process per worker; train/it: training / that (above 1 where the training's robots "
+        "rest, park or commit, which costs less physics than the scene's)"
     )
     lines.extend(_kernel_lines(report))
     for name, g in report["games"].items():
