@@ -170,6 +170,8 @@ def train_flat(
     flat, strength, _ = facl.fire_value(observe(env))
     env_steps = 0
     control_step = 0
+    ids: np.ndarray | None = None  # the active runs, None while every run is active
+    learning: np.ndarray | None = None  # the learners that learn from this step, None: all
 
     def describe(learners: np.ndarray) -> str:
         runs_hit = sorted({int(i) // agents for i in learners})
@@ -211,8 +213,6 @@ def train_flat(
         for r, rng in enumerate(streams):  # once per NOISE_BLOCK steps, not per step
             noise[:, agents * r : agents * (r + 1)] = rng.standard_normal((NOISE_BLOCK, agents))
 
-    ids: np.ndarray | None = None
-    learning: np.ndarray | None = None
     if learner.kernels == "numba" and shape_action is None and isinstance(env, CompiledControl):
         # The compiled control step: the core's advance() (actions in, rules and observations
         # out) and the learner's learn_act() (fire, learn, act on the next state), one call
