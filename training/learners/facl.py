@@ -179,6 +179,7 @@ class FACL:
         bad = self._kernels.learn_act(
             x,
             *self.grid.kernel_args,
+            self._learners,
             self.grid.n_rules,
             self._tables.reshape(2, -1),
             flat,

@@ -216,7 +216,7 @@ def train_flat(
     if learner.kernels == "numba" and shape_action is None and isinstance(env, CompiledControl):
         # The compiled control step: the core's advance() (actions in, rules and observations
         # out) and the learner's learn_act() (fire, learn, act on the next state), one call
-        # each; the same numbers as the loop below, bit for bit (tests/test_kernels.py).
+        # each; the same numbers as the loop below, bit for bit (tests/test_fused_step.py).
         control = env.control
         own_inputs = task.observe is None
         inputs = control.observations.reshape(-1, n_inputs)  # a view: advance() refills it

@@ -302,6 +302,7 @@ def learn_act(
     top: np.ndarray,
     strides: np.ndarray,
     corner: np.ndarray,
+    learners: np.ndarray,
     n_rules: int,
     tables: np.ndarray,
     flat: np.ndarray,
@@ -326,73 +327,36 @@ def learn_act(
     taken: np.ndarray,
     delta: np.ndarray,
 ) -> int:
-    """A flat trainer's whole learner part of one control step, for one learner per row:
-    :func:`fire_read` of the next state ``x``, the TD step of :func:`learn`, then
-    :func:`act_explore` of the next state with the updated tables. The transition is terminal
-    (V(s') = 0) where its game is ``terminated`` (n_envs,; learner r plays game r // agents)
-    or, with ``own_finish``, where its agent has ``finished`` (n_learners,).
+    """A flat trainer's whole learner part of one control step, one learner (``learners[r]``,
+    the ``arange``) per row: :func:`fire_read` of the next state ``x``, the TD step of
+    :func:`learn`, then :func:`act_explore` of the next state with the updated tables. The
+    transition is terminal (V(s') = 0) where its game is ``terminated`` (n_envs,; learner r
+    plays game r // agents) or, with ``own_finish``, where its agent has ``finished``.
 
     ``flat``, ``strength``, ``value`` (V(s)) and ``exploration`` hold the transition's state on
     entry and the next state's on return, so the next call continues from them; ``taken`` is
-    the next action. Row r reads and writes only learner r's rows of ``tables``, so doing the
-    three calls row by row is the same as doing each for every row in turn (bit for bit).
+    the next action. The same three kernels as the trainer's reference loop, in its order.
     Returns 0, or 1 when a TD error or an action is not finite (the caller says which).
     """
-    actor, critic = tables[0], tables[1]
-    rows, n = x.shape
-    n_fired = corner.shape[0]
-    new_flat = np.empty((1, n_fired), dtype=np.int64)
-    new_strength = np.empty((1, n_fired))
-    upper = np.empty(n)
-    bad = 0
+    rows, n_fired = x.shape[0], corner.shape[0]
+    next_flat = np.empty((rows, n_fired), dtype=np.int64)
+    next_strength = np.empty((rows, n_fired))
+    value_next = np.empty(rows)
+    fire_read(x, lo, hi, scale, top, strides, corner, learners, n_rules, tables[1],
+              next_flat, next_strength, value_next)  # fmt: skip
     for r in range(rows):
-        # fire(): the next state's rules and strengths
-        base = r * n_rules
-        for i in range(n):
-            t = x[r, i]
-            if t < lo[i]:
-                t = lo[i]
-            if t > hi[i]:
-                t = hi[i]
-            t = (t - lo[i]) * scale[i]
-            k = 0 if t != t else min(np.int64(t), top[i])
-            upper[i] = t - k
-            base += k * strides[i]
-        for c in range(n_fired):
-            new_flat[0, c] = base + corner[c]
-            s = upper[0] if c & 1 else 1.0 - upper[0]
-            for i in range(1, n):
-                s *= upper[i] if (c >> i) & 1 else 1.0 - upper[i]
-            new_strength[0, c] = s
-        value_next = _weighted_sum(critic, new_flat, new_strength, 0)
         if terminated[r // agents] or (own_finish and finished[r]):
-            value_next = 0.0
-        # learn(): the TD step of the transition, at the rules of its state
-        d = reward[r] + gamma[r] * value_next - value[r]
-        if masked and not learning[r]:
-            d = 0.0
-        delta[r] = d
-        if not math.isfinite(d):
-            bad = 1
-        step_actor = beta * d * exploration[r]
-        step_critic = alpha * d
-        for c in range(n_fired):
-            i = flat[r, c]
-            actor[i] = actor[i] + step_actor * strength[r, c]
-            critic[i] = critic[i] + step_critic * strength[r, c]
-        # act_explore() of the next state, with the tables just updated
-        for c in range(n_fired):
-            flat[r, c] = new_flat[0, c]
-            strength[r, c] = new_strength[0, c]
-        u = _clip(_weighted_sum(actor, flat, strength, r), out_lo, out_hi)
-        value[r] = _weighted_sum(critic, flat, strength, r)
-        drawn = sigma[r] * noise[r]
-        t = _clip(u + drawn, out_lo, out_hi)
-        taken[r] = t
-        exploration[r] = t - u if clip_exploration else drawn
-        if not math.isfinite(t):
-            bad = 1
-    return bad
+            value_next[r] = 0.0
+    learn(tables, flat, strength, value, reward, gamma, value_next, exploration, alpha, beta,
+          learning, masked, delta)  # fmt: skip
+    flat[:] = next_flat
+    strength[:] = next_strength
+    act_explore(tables, flat, strength, sigma, noise, out_lo, out_hi, clip_exploration,
+                value, taken, exploration)  # fmt: skip
+    for r in range(rows):
+        if not (math.isfinite(delta[r]) and math.isfinite(taken[r])):
+            return 1
+    return 0
 
 
 @kernel
@@ -418,25 +382,20 @@ def restart(
     exploration: np.ndarray,
     taken: np.ndarray,
 ) -> None:
-    """Learners ``rows`` start a new game at inputs ``x`` (len(rows), n): :func:`fire` into
-    their rows of ``flat`` and ``strength``, then :func:`act_explore` of them into their rows
-    of ``value``, ``exploration`` and ``taken`` (``sigma`` and ``noise``: every learner's)."""
+    """Learners ``rows`` start a new game at inputs ``x`` (len(rows), n): :func:`fire` and
+    :func:`act_explore` of those rows, written into their rows of ``flat``, ``strength``,
+    ``value``, ``exploration`` and ``taken`` (``sigma`` and ``noise``: every learner's)."""
     k, n_fired = len(rows), corner.shape[0]
     index = np.empty((k, n_fired), dtype=np.int64)
     s = np.empty((k, n_fired))
     fire(x, lo, hi, scale, top, strides, corner, rows, n_rules, index, s)
-    actor, critic = tables[0], tables[1]
+    v, t, e = np.empty(k), np.empty(k), np.empty(k)
+    act_explore(tables, index, s, sigma[rows], noise[rows], out_lo, out_hi, clip_exploration,
+                v, t, e)  # fmt: skip
     for j in range(k):
-        r = rows[j]
-        for c in range(n_fired):
-            flat[r, c] = index[j, c]
-            strength[r, c] = s[j, c]
-        u = _clip(_weighted_sum(actor, flat, strength, r), out_lo, out_hi)
-        value[r] = _weighted_sum(critic, flat, strength, r)
-        drawn = sigma[r] * noise[r]
-        t = _clip(u + drawn, out_lo, out_hi)
-        taken[r] = t
-        exploration[r] = t - u if clip_exploration else drawn
+        flat[rows[j]] = index[j]
+        strength[rows[j]] = s[j]
+    value[rows], taken[rows], exploration[rows] = v, t, e
 
 
 @kernel
@@ -514,7 +473,7 @@ def compile_all() -> float:
     learn(tables, i2, f2, f, f, f, f, f, 0.0, 0.0, b, False, f)
     fire_read(f2, f, f, f, i, i, i, i, 0, f, i2, f2, f)
     slot_update(f, f, i2, f2, f, f, i, f, f, 0.0, 0.0, f)
-    learn_act(f2, f, f, f, i, i, i, 0, tables, i2, f2, f, f, f, f, b, 1, b, False, b, False,
+    learn_act(f2, f, f, f, i, i, i, i, 0, tables, i2, f2, f, f, f, f, b, 1, b, False, b, False,
               0.0, 0.0, f, f, 0.0, 0.0, True, f, f)  # fmt: skip
     restart(f2, f, f, f, i, i, i, i, 0, tables, f, f, 0.0, 0.0, True, i2, f2, f, f, f)
     heading(f2, f, f, f, i, i, i, i, 0, f, f, 0.0, f)

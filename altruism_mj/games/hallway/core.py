@@ -152,25 +152,38 @@ class HallwayBatch(SliderLockstep):
         terminated, truncated, together = self._flags
         self.control = ControlResult(self._terms[0], terminated, truncated, together, self._obs)
         self._ctrl_columns = self.sim.state_columns("ctrl", self._u_ids)
-        self._x_columns = self.sim.state_columns("qpos", self.x_address)
 
     def advance(self, force: np.ndarray, ids: np.ndarray | None = None) -> int:
         """:meth:`step` and :meth:`observations` in three compiled calls and numpy's exp (the
         :class:`~altruism_mj.compiled_step.CompiledControl` seam); results in :attr:`control`.
         ``force`` is (n_envs * 2,). Returns how many races ended."""
-        rules, cfg, state = _rules(), self.config, self.sim.state
-        closeness = self._closeness
-        rules.apply_action(state, self._ctrl_columns, self._x_columns, force, self._x0)
+        rules, state, closeness = _rules(), self.sim.state, self._closeness
+        rules.apply_action(state, self._ctrl_columns, self._x_state_columns, force, self._x0)
         self.sim.step(ids)
-        rules.read_positions(state, self._x_columns, cfg.proximity_width, self._x1, closeness)
+        width = self.config.proximity_width
+        rules.read_positions(state, self._x_state_columns, width, self._x1, closeness)
         np.exp(closeness, out=closeness)  # numpy's exp, as the reference (see rules.py)
+        return self._judge(self._x0, self._x1, closeness, ids, self._terms, self._flags)
+
+    def _judge(
+        self,
+        x0: np.ndarray,
+        x1: np.ndarray,
+        closeness: np.ndarray,
+        ids: np.ndarray | None,
+        terms: np.ndarray,
+        flags: np.ndarray,
+    ) -> int:
+        """The rules kernel on a step's positions into ``terms`` and ``flags``, the
+        observations into :attr:`control`; returns how many races ended."""
+        cfg = self.config
         moving = self._false
         if ids is not None:
             moving = np.zeros(self.n_envs, dtype=bool)
             moving[ids] = True
-        return rules.judge(
-            self._x0,
-            self._x1,
+        return _rules().rules(
+            x0,
+            x1,
             self.w,
             closeness,
             self.steps,
@@ -182,9 +195,9 @@ class HallwayBatch(SliderLockstep):
             cfg.together_distance,
             cfg.reward_together,
             cfg.reward_alone,
-            self._terms,
-            self._flags,
-            state,
+            terms,
+            flags,
+            self.sim.state,
             self._obs_columns,
             self._obs,
         )
@@ -248,34 +261,14 @@ class HallwayBatch(SliderLockstep):
     def _compiled_rules(
         self, x0: np.ndarray, x1: np.ndarray, ids: np.ndarray | None
     ) -> HallwayStep:
-        """The rules of :meth:`step` in two kernels and numpy's exp, the same numbers."""
-        rules = _rules()
-        cfg, n = self.config, self.n_envs
+        """The rules of :meth:`step` in two kernels and numpy's exp, the same numbers (the
+        step's own arrays: a ``GameStep`` outlives the next step)."""
+        n = self.n_envs
         closeness = np.empty(n)
-        rules.gap_exponent(x1, cfg.proximity_width, closeness)
+        _rules().gap_exponent(x1, self.config.proximity_width, closeness)
         np.exp(closeness, out=closeness)  # numpy's exp, as the reference (see rules.py)
-        moving = self._false
-        if ids is not None:
-            moving = np.zeros(n, dtype=bool)
-            moving[ids] = True
         terms, flags = np.empty((7, n, 2)), np.empty((3, n), dtype=bool)
-        rules.rules(
-            x0,
-            x1,
-            self.w,
-            closeness,
-            self.steps,
-            moving,
-            ids is not None,
-            self._max_steps,
-            cfg.hall_length,
-            cfg.proximity_gain,
-            cfg.together_distance,
-            cfg.reward_together,
-            cfg.reward_alone,
-            terms,
-            flags,
-        )
+        self._judge(x0, x1, closeness, ids, terms, flags)
         terminated, truncated, together = flags
         return _hallway_step(terms[0], tuple(terms[1:6]), terminated, truncated, together, terms[6])
 

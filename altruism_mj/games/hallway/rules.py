@@ -45,14 +45,19 @@ def rules(
     reward_alone: float,
     terms: np.ndarray,
     flags: np.ndarray,
-) -> None:
+    state: np.ndarray,
+    obs_columns: np.ndarray,
+    obs: np.ndarray,
+) -> int:
     """One control step's rules for every environment, from the positions before (``x0``) and
     after (``x1``) it, both (n, 2), and ``closeness`` (n,) ``exp(gap_exponent)``.
 
     Advances ``steps`` (of the ``moving`` environments when ``masked``) and writes ``terms``
     (7, n, 2): reward, progress, proximity, finish_together, finish_alone, advance (the
     unweighted progress) and the individual reward; ``flags`` (3, n): terminated, truncated,
-    together.
+    together; and ``obs`` (n, 2, 4), the observations of
+    :meth:`~altruism_mj.games.lockstep.SliderLockstep.observations`, from the state rows at
+    ``obs_columns``. Returns how many games ended (terminated or truncated).
     """
     n = x0.shape[0]
     any_crossed = False
@@ -109,6 +114,15 @@ def rules(
         flags[0, e] = terminated
         flags[1, e] = truncated
         flags[2, e] = together
+    ended = 0
+    for e in range(n):
+        if flags[0, e] or flags[1, e]:
+            ended += 1
+        for a in range(2):
+            for k in range(4):
+                obs[e, a, k] = state[e, obs_columns[a, k]]
+            obs[e, a, 2] = obs[e, a, 2] - obs[e, a, 0]
+    return ended
 
 
 @kernel
@@ -135,53 +149,14 @@ def read_positions(
     gap_exponent(x1, width, exponent)
 
 
-@kernel
-def judge(
-    x0: np.ndarray,
-    x1: np.ndarray,
-    w: np.ndarray,
-    closeness: np.ndarray,
-    steps: np.ndarray,
-    moving: np.ndarray,
-    masked: bool,
-    max_steps: int,
-    length: float,
-    gain: float,
-    together_distance: float,
-    reward_together: float,
-    reward_alone: float,
-    terms: np.ndarray,
-    flags: np.ndarray,
-    state: np.ndarray,
-    obs_columns: np.ndarray,
-    obs: np.ndarray,
-) -> int:
-    """:func:`rules`, then the observations (n, 2, 4) of
-    :meth:`~altruism_mj.games.lockstep.SliderLockstep.observations` from the state rows;
-    returns how many games ended (terminated or truncated)."""
-    rules(x0, x1, w, closeness, steps, moving, masked, max_steps, length, gain,
-          together_distance, reward_together, reward_alone, terms, flags)  # fmt: skip
-    ended = 0
-    for e in range(state.shape[0]):
-        if flags[0, e] or flags[1, e]:
-            ended += 1
-        for a in range(2):
-            for k in range(4):
-                obs[e, a, k] = state[e, obs_columns[a, k]]
-            obs[e, a, 2] = obs[e, a, 2] - obs[e, a, 0]
-    return ended
-
-
 def compile_all() -> None:
-    """Compile (or load from the disk cache) both kernels for their float64 signatures."""
+    """Compile (or load from the disk cache) every kernel for its float64 signature."""
     x, f = np.zeros((1, 2)), np.zeros(1)
     gap_exponent(x, 1.0, f)
     flags = np.zeros((3, 1), dtype=np.bool_)
-    rules(x, x, f, f, np.zeros(1, np.int64), flags[0], False, 1, 1.0, 1.0, 1.0, 1.0, 1.0,
-          np.zeros((7, 1, 2)), flags)  # fmt: skip
     state, columns = np.zeros((1, 8)), np.zeros(2, np.int64)
+    obs_columns, obs = np.zeros((2, 4), np.int64), np.zeros((1, 2, 4))
+    rules(x, x, f, f, np.zeros(1, np.int64), flags[0], False, 1, 1.0, 1.0, 1.0, 1.0, 1.0,
+          np.zeros((7, 1, 2)), flags, state, obs_columns, obs)  # fmt: skip
     apply_action(state, columns, columns, f, x)
     read_positions(state, columns, 1.0, x, f)
-    obs_columns, obs = np.zeros((2, 4), np.int64), np.zeros((1, 2, 4))
-    judge(x, x, f, f, np.zeros(1, np.int64), flags[0], False, 1, 1.0, 1.0, 1.0, 1.0, 1.0,
-          np.zeros((7, 1, 2)), flags, state, obs_columns, obs)  # fmt: skip
