@@ -7,9 +7,11 @@ with a message naming it.
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from types import ModuleType
 from typing import Any, ClassVar, Protocol
 
 import mujoco
@@ -114,12 +116,19 @@ class PlanarDriver:
         # (agents, 2) state columns of each robot's x and y slides, for xy() in one gather (a
         # batch's state rows; the bench's caller-owned rows have none and use qpos)
         self._xy_columns = self._velocity_columns = None
+        # the state columns command() reads and writes: each robot's yaw, and its x, y and yaw
+        # servo commands (agents, 3)
+        self._yaw_columns = self._ctrl_columns = None
         if hasattr(sim, "state_columns"):
             self._xy_columns = np.stack(
                 [sim.state_columns("qpos", self._x), sim.state_columns("qpos", self._y)], axis=-1
             )
             self._velocity_columns = np.stack(
                 [sim.state_columns("qvel", self._vxd), sim.state_columns("qvel", self._vyd)], -1
+            )
+            self._yaw_columns = sim.state_columns("qpos", self._yaw)
+            self._ctrl_columns = np.stack(
+                [sim.state_columns("ctrl", ids) for ids in (self._vx, self._vy, self._turn)], -1
             )
         data = mujoco.MjData(sim.model)  # once: where qpos = 0 puts each robot
         mujoco.mj_kinematics(sim.model, data)
@@ -217,6 +226,51 @@ class PlanarDriver:
         yaw = self.sim.qpos[:, self._yaw]
         target = yaw + np.angle(np.exp(1j * (heading - yaw)))
         ctrl[:, self._turn] = np.where(speed > 0, target, ctrl[:, self._turn])
+
+    def command(self, heading: np.ndarray, moving: np.ndarray, speed: float) -> np.ndarray:
+        """:meth:`apply` of ``speed * moving`` in two kernels around numpy's trigonometry
+        (:mod:`altruism_mj.planar_commands`), the same numbers; returns ``speed * moving``.
+
+        ``heading`` (n_envs, n_agents) float64 and ``moving`` bool, C-ordered."""
+        if self._ctrl_columns is None:  # caller-owned rows (the bench): the numpy commands
+            speeds = speed * moving
+            self.apply(heading, speeds)
+            return speeds
+        commands, state = _planar_commands(), self.sim.state
+        turn, speeds = np.empty(heading.shape), np.empty(heading.shape)
+        commands.command_inputs(state, self._yaw_columns, heading, moving, speed, turn, speeds)
+        wrapped = np.exp(1j * turn)
+        turn_angle = np.arctan2(wrapped.imag, wrapped.real)  # np.angle's own arithmetic
+        commands.write_commands(
+            state,
+            self._ctrl_columns,
+            self._yaw_columns,
+            speeds,
+            np.cos(heading),
+            np.sin(heading),
+            turn_angle,
+        )
+        return speeds
+
+
+@functools.cache
+def _planar_commands() -> ModuleType:
+    """:mod:`altruism_mj.planar_commands`, imported on first use (numba's import is 0.3 s)."""
+    from altruism_mj import planar_commands
+
+    return planar_commands
+
+
+def drive(driver: Any, heading: np.ndarray, moving: np.ndarray, speed: float) -> np.ndarray:
+    """``driver.apply(heading, speed * moving)``, compiled where the driver offers it
+    (``command``, as :class:`PlanarDriver` does); returns ``speed * moving``. The compiled
+    cores' steps call this; their numpy reference calls ``apply``."""
+    command = getattr(driver, "command", None)
+    if command is not None and moving.dtype == np.bool_:
+        return command(np.ascontiguousarray(heading, dtype=np.float64), moving, speed)
+    speeds = speed * moving
+    driver.apply(np.asarray(heading, dtype=np.float64), speeds)
+    return speeds
 
 
 #: The differential-drive robot: a free chassis and two velocity-driven wheel hinges.

@@ -4,13 +4,18 @@ Why: the bench's physics limit is the faster of ``mujoco.batch.Batch`` and ``muj
 while the trainers step through ``Batch``, one control period per call (they change the
 controls every period). If ``rollout`` steps a scene faster than ``Batch`` does, that gap caps
 training / limit whatever the trainer does. This script measures it on one thread, in CPU
-seconds, the three steppers interleaved over ``--rounds`` rounds (median reported), from the
-same training-like starts:
+seconds, the steppers interleaved over ``--rounds`` rounds (median reported). Every call but
+the last kind steps the same states, one control period from the same training-like starts
+(``rollout`` starts each call from its initial states, so the ``Batch`` rows are written back
+before each call):
 
 - ``batch_step``: ``Batch.step(None, substeps)`` (what the trainers call);
 - ``batch_rollout``: ``Batch.rollout(substeps)`` recording qpos (what the contact room calls);
 - ``rollout``: ``mujoco.rollout.Rollout(nthread=0).rollout`` with one MjData, from full
-  physics states, recording the states (what the limit may use).
+  physics states, recording the states (what the limit may use);
+- ``batch_step_chained``: ``Batch.step`` running on from call to call, as this script measured
+  until 2026-12-22: the robots drift into the fences and walls, whose constraints and contacts
+  make a step dearer, which read as ``Batch`` being slower than ``rollout``.
 
 It also checks that ``Batch.step`` and ``mujoco.rollout`` reach the same states bit for bit
 after one control period from the same starts (they run the same ``mj_step``).
@@ -74,13 +79,23 @@ def measure(game: str, n_envs: int, rounds: int, seconds: float) -> dict[str, An
         mujoco.mj_forward(model, data)
         mujoco.mj_getState(model, data, state[i], spec)
     control = np.repeat(ctrl[:, None, :], nstep, axis=1)
-    stepping, recording = new_batch(), new_batch()
+    stepping, recording, chained = new_batch(), new_batch(), new_batch()
+    start = stepping.state.copy()
     record = {"qpos": np.empty((n_envs, nstep, model.nq))}
     runner = rollout.Rollout(nthread=0)
+
+    def from_start(sims: mujoco.batch.Batch, call: Callable[[], Any]) -> Callable[[], Any]:
+        def restarted() -> Any:
+            sims.state[:] = start
+            return call()
+
+        return restarted
+
     calls = {
-        "batch_step": lambda: stepping.step(None, nstep),
-        "batch_rollout": lambda: recording.rollout(nstep, out=record),
+        "batch_step": from_start(stepping, lambda: stepping.step(None, nstep)),
+        "batch_rollout": from_start(recording, lambda: recording.rollout(nstep, out=record)),
         "rollout": lambda: runner.rollout(model, data, state, control),
+        "batch_step_chained": lambda: chained.step(None, nstep),
     }
     rates: dict[str, list[float]] = {name: [] for name in calls}
     for _ in range(rounds):
@@ -103,6 +118,7 @@ def measure(game: str, n_envs: int, rounds: int, seconds: float) -> dict[str, An
         "steps_per_cpu_s": median,
         "rounds": rates,
         "rollout_over_batch_step": median["rollout"] / median["batch_step"],
+        "batch_step_over_chained": median["batch_step"] / median["batch_step_chained"],
         "identical": bool(np.array_equal(full, out[:, -1])),
     }
 
@@ -124,6 +140,7 @@ def main() -> None:
         print(
             f"{game}: {n_envs} sims x {row['substeps']} steps a call: {rates} steps/CPU-s; "
             f"rollout / Batch.step {row['rollout_over_batch_step']:.2f}; "
+            f"Batch.step from the starts / chained {row['batch_step_over_chained']:.2f}; "
             f"same states: {row['identical']}",
             flush=True,
         )

@@ -4,12 +4,18 @@ Every simulation holds the constant control its scene drew from a training-like 
 faster of ``mujoco.batch.Batch`` and ``mujoco.rollout`` on ``threads`` threads, 64 simulations
 per thread, whole control periods of about 100 steps per call.
 
+Both steppers measure the same states: the first ~100 steps from those starts. ``rollout``
+starts every call from its initial states, so ``Batch`` writes its start rows back before each
+call. (Until 2026-12-22 ``Batch`` ran on from call to call instead: its robots drifted into
+the field's fences and walls, whose constraints and contacts cost about 1.6x per step, and it
+read 1.5x below ``rollout`` on the stag hunt and the room. From the same states the two step
+at the same rate, ``benchmarks/batch_vs_rollout.py``.)
+
 Beside it, and not part of it: :func:`batch_per_control_period`, the same scene on a
 one-thread ``Batch`` of the trainer's own size (its environments), one control period per
 call, as a trainer must step (it changes the controls every period), one per worker process,
-as the trainings run: the limit at the trainer's granularity. It is not a ceiling on the
-training: the bench scene's robots all drive from random poses, while a training's are often
-at rest, parked or committed, whose physics costs less (measured: training / it 1.1 to 1.2).
+as the trainings run: the limit at the trainer's granularity, over the same ~100 steps from the
+starts (the start rows are written back every ~100 steps).
 """
 
 from __future__ import annotations
@@ -40,8 +46,17 @@ def batch_per_control_period(scene: BenchScene, n_envs: int, seconds: float, see
     sims.reset()
     scene.randomize(sims.bind("qpos"), sims.bind("ctrl"), np.random.default_rng(seed))
     sims.forward()
-    substeps = scene.substeps
-    return _rate(lambda: sims.step(None, substeps), n_envs * substeps, seconds)
+    substeps, start = scene.substeps, sims.state.copy()
+    periods = max(1, 100 // substeps)  # the limit's window: about 100 steps from the starts
+    calls = [0]
+
+    def period() -> None:
+        if calls[0] % periods == 0:
+            sims.state[:] = start
+        sims.step(None, substeps)
+        calls[0] += 1
+
+    return _rate(period, n_envs * substeps, seconds)
 
 
 def physics_limit(
@@ -66,6 +81,11 @@ def physics_limit(
     sims.reset()
     randomize(sims.bind("qpos"), sims.bind("ctrl"), rng)
     sims.forward()
+    start = sims.state.copy()
+
+    def batch_call() -> None:
+        sims.state[:] = start  # rollout's states: the first nstep steps from the starts
+        sims.step(None, nstep)
 
     spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
     data = mujoco.MjData(model)
@@ -84,7 +104,7 @@ def physics_limit(
     results = {"batch": 0.0, "rollout": 0.0}
     with rollout.Rollout(nthread=threads) as runner:
         for _ in range(rounds):
-            rate = _rate(lambda: sims.step(None, nstep), nsim * nstep, window)
+            rate = _rate(batch_call, nsim * nstep, window)
             results["batch"] = max(results["batch"], rate)
             rate = _rate(lambda: runner.rollout(model, datas, state, control), nsim * nstep, window)
             results["rollout"] = max(results["rollout"], rate)

@@ -496,6 +496,7 @@ class HighLevelPolicy:
         self.collected = np.zeros(n_slots)
         self.output = np.zeros(n_slots)  # the output last taken by each slot
         self.decisions = 0  # decision rounds so far, to name where a training diverged
+        self._failed: tuple[np.ndarray, np.ndarray] | None = None  # the compiled decide's report
         self.describe: Callable[[np.ndarray], str] = lambda slots: (
             f"learner(s) {sorted({int(x) for x in self.learner[slots]})}"
         )
@@ -514,6 +515,8 @@ class HighLevelPolicy:
         ``obs`` (its new state). ``noise`` (n_slots,) standard normal, or None to act greedily
         without learning.
         """
+        if noise is not None and self.facl.compiled:
+            return self._decide_compiled(obs, deciding, noise)
         slots = np.flatnonzero(deciding)
         if not len(slots):
             return self.output
@@ -535,6 +538,52 @@ class HighLevelPolicy:
         self.pending[slots] = noise is not None
         self.collected[slots] = 0.0
         self.output[slots] = taken
+        return self.output
+
+    def _decide_compiled(self, obs: np.ndarray, deciding: np.ndarray, noise: np.ndarray):
+        """:meth:`decide` while learning, in one kernel (``kernels.decide``): the same numbers,
+        and the same errors, raised here from what the kernel reports."""
+        facl, core = self.facl, self.facl.core
+        lo, hi = core.output_limits
+        ranked = self.order is not None
+        n_slots = len(self.learner)
+        if self._failed is None:  # the kernel's error report, kept for every call
+            self._failed = (np.empty(n_slots), np.empty(n_slots, dtype=np.int64))
+        failed_values, failed_slots = self._failed
+        k = core._kernels.decide(
+            np.asarray(obs, dtype=np.float64),
+            deciding,
+            noise,
+            *facl.grid.kernel_args,
+            self.learner,
+            facl.n_rules,
+            core.actor.reshape(-1),
+            core.critic.reshape(-1),
+            core.gamma,
+            core.sigma,
+            core.alpha,
+            core.beta,
+            float(lo),
+            float(hi),
+            core.clip_exploration,
+            self.order if ranked else self.learner,
+            ranked,
+            self.flat,
+            self.strength,
+            self.exploration,
+            self.pending,
+            self.collected,
+            self.output,
+            failed_values,
+            failed_slots,
+        )
+        if k < 0:  # a non-finite TD error, or output (see the kernel)
+            outputs = k < -1 - n_slots
+            bad = -1 - k - (n_slots if outputs else 0)
+            what = "HLP output" if outputs else "TD error"
+            self._check(failed_values[:bad], failed_slots[:bad], what)
+        if k:
+            self.decisions += 1
         return self.output
 
     def finish(self, ending: np.ndarray) -> None:

@@ -148,6 +148,11 @@ class HierarchicalTask:
     heading: Callable[[LowLevelPolicies, Any, np.ndarray], np.ndarray]
     #: (env, heading, choice, ids) -> the core's step result, for the live environments ids
     step: Callable[[Any, np.ndarray, np.ndarray, np.ndarray], GameStep]
+    #: the same step through the core's compiled seam
+    #: (:class:`~altruism_mj.compiled_step.CompiledGameStep`): (env, heading, choice, ids) ->
+    #: how many games ended, the step's outcome in ``env.last_step``. Used when the learner's
+    #: kernels are compiled; None: ``step`` always
+    advance: Callable[[Any, np.ndarray, np.ndarray, np.ndarray], int] | None = None
     #: where agents share an HLP: False, the TD steps of one decision round are computed from
     #: the weights before it and summed; True, agent 0's step first, then agent 1's from the
     #: weights agent 0 left, and so on (games side by side are still summed)
@@ -227,26 +232,34 @@ def train_hierarchical(
     choice = task.choose(hlp.output)  # replaced at step 0, where every agent decides
     decision_steps = exp.game.decision_steps
     env_steps = 0
+    # the core's compiled step, which builds no GameStep, where the learner is compiled too
+    advance = task.advance if exp.learner.kernels == "numba" else None
 
     while live.any():
         if noise_pos == NOISE_BLOCK:
             for r, rng in enumerate(streams):  # once per NOISE_BLOCK steps, not per step
                 noise[r] = rng.standard_normal((NOISE_BLOCK, per_run * agents))
             noise_pos = 0
-        deciding = (live & (env.steps % decision_steps == 0))[:, None] & task.free(env)
-        if np.count_nonzero(deciding):
-            out = hlp.decide(task.observe(env), deciding.ravel(), noise[:, noise_pos].ravel())
-            choice = task.choose(out)
+        due = env.steps % decision_steps == 0  # most steps, no game is at a decision
+        if np.count_nonzero(due):
+            deciding = (live & due)[:, None] & task.free(env)
+            if np.count_nonzero(deciding):
+                out = hlp.decide(task.observe(env), deciding.ravel(), noise[:, noise_pos].ravel())
+                choice = task.choose(out)
         noise_pos += 1
         heading = task.heading(llps, env, choice)
         ids = np.flatnonzero(live)
-        step = task.step(env, heading, choice, ids)
+        if advance is not None:
+            any_done = advance(env, heading, choice, ids) > 0
+            step = env.last_step
+        else:
+            step = task.step(env, heading, choice, ids)
+            any_done = bool(np.count_nonzero(step.terminated | step.truncated))
         env_steps += len(ids) * env.sim.substeps
-        done = step.terminated | step.truncated
-        any_done = np.count_nonzero(done) > 0
         if task.rewards_every_step or any_done:
             hlp.collect(step.reward.ravel())
         if any_done:
+            done = step.terminated | step.truncated
             hlp.finish(np.repeat(done, agents))
             finished = np.flatnonzero(done)
             runs_f = run_of_env[finished]  # sorted, since environments are run-major

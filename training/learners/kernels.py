@@ -458,6 +458,152 @@ def heading(
         out[k] = u + centre[rows[k]]
 
 
+@kernel
+def decide(
+    obs: np.ndarray,
+    deciding: np.ndarray,
+    noise: np.ndarray,
+    lo: np.ndarray,
+    hi: np.ndarray,
+    scale: np.ndarray,
+    top: np.ndarray,
+    strides: np.ndarray,
+    corner: np.ndarray,
+    learner: np.ndarray,
+    n_rules: int,
+    actor: np.ndarray,
+    critic: np.ndarray,
+    gamma: np.ndarray,
+    sigma: np.ndarray,
+    alpha: float,
+    beta: float,
+    out_lo: float,
+    out_hi: float,
+    clip_exploration: bool,
+    rank: np.ndarray,
+    ranked: bool,
+    flat: np.ndarray,
+    strength: np.ndarray,
+    exploration: np.ndarray,
+    pending: np.ndarray,
+    collected: np.ndarray,
+    output: np.ndarray,
+    failed_values: np.ndarray,
+    failed_slots: np.ndarray,
+) -> int:
+    """:meth:`HighLevelPolicy.decide <training.learners.hierarchical.HighLevelPolicy.decide>`
+    (learning, with ``noise``) in one call: fire the deciding slots' ``obs``, close their open
+    decisions with TD steps towards the new states (:func:`slot_update`; with ``ranked``, rank
+    by rank of ``rank``, each rank from the weights the ranks before it left), read and
+    explore the new outputs from the updated actor, and write the slots' bookkeeping.
+
+    Returns the number of deciding slots, or -(1 + m) when m TD errors (``what`` "TD error",
+    returned -1 - m) or, as -(1 + m) - n_slots, m outputs were not finite: their values and
+    slots are then in ``failed_values[:m]`` and ``failed_slots[:m]``, for the caller's error,
+    and nothing after the check is written (as the numpy path raises there).
+    """
+    n_slots = deciding.shape[0]
+    n_in, n_fired = obs.shape[1], corner.shape[0]
+    k = 0
+    for s in range(n_slots):
+        k += 1 if deciding[s] else 0
+    slots = np.empty(k, dtype=np.int64)
+    j = 0
+    for s in range(n_slots):
+        if deciding[s]:
+            slots[j] = s
+            j += 1
+    x = np.empty((k, n_in))
+    rows = np.empty(k, dtype=np.int64)
+    for j in range(k):
+        rows[j] = learner[slots[j]]
+        for i in range(n_in):
+            x[j, i] = obs[slots[j], i]
+    new_flat = np.empty((k, n_fired), dtype=np.int64)
+    new_strength = np.empty((k, n_fired))
+    fire(x, lo, hi, scale, top, strides, corner, rows, n_rules, new_flat, new_strength)
+
+    # the open decisions of the deciding slots, closed rank by rank (one rank: synchronous)
+    lowest, highest = 0, 0
+    if ranked:
+        first = True
+        for j in range(k):
+            if pending[slots[j]]:
+                r = rank[slots[j]]
+                if first or r < lowest:
+                    lowest = r
+                if first or r > highest:
+                    highest = r
+                first = False
+    for r in range(lowest, highest + 1):
+        m = 0
+        for j in range(k):
+            if pending[slots[j]] and (not ranked or rank[slots[j]] == r):
+                m += 1
+        if m == 0:
+            continue
+        group = np.empty(m, dtype=np.int64)  # indices into slots
+        m = 0
+        for j in range(k):
+            if pending[slots[j]] and (not ranked or rank[slots[j]] == r):
+                group[m] = j
+                m += 1
+        old_flat = np.empty((m, n_fired), dtype=np.int64)
+        old_strength = np.empty((m, n_fired))
+        reward, value_next = np.empty(m), np.empty(m)
+        taken_before, group_learner = np.empty(m), np.empty(m, dtype=np.int64)
+        for g in range(m):
+            c = slots[group[g]]
+            for f in range(n_fired):
+                old_flat[g, f] = flat[c, f]
+                old_strength[g, f] = strength[c, f]
+            reward[g] = collected[c]
+            taken_before[g] = exploration[c]
+            group_learner[g] = learner[c]
+            value_next[g] = _weighted_sum(critic, new_flat, new_strength, group[g])
+        delta = np.empty(m)
+        slot_update(
+            actor, critic, old_flat, old_strength, reward, gamma, group_learner, value_next,
+            taken_before, alpha, beta, delta,
+        )  # fmt: skip
+        bad = 0
+        for g in range(m):
+            if not math.isfinite(delta[g]):
+                failed_values[bad] = delta[g]
+                failed_slots[bad] = slots[group[g]]
+                bad += 1
+        if bad:
+            return -1 - bad
+        if not ranked:
+            break
+
+    u = np.empty(k)
+    read(actor, new_flat, new_strength, out_lo, out_hi, True, u)
+    noise_k = np.empty(k)
+    for j in range(k):
+        noise_k[j] = noise[slots[j]]
+    taken, explored = np.empty(k), np.empty(k)
+    explore(u, sigma, rows, noise_k, out_lo, out_hi, clip_exploration, taken, explored)
+    bad = 0
+    for j in range(k):
+        if not math.isfinite(taken[j]):
+            failed_values[bad] = taken[j]
+            failed_slots[bad] = slots[j]
+            bad += 1
+    if bad:
+        return -1 - bad - n_slots
+    for j in range(k):
+        c = slots[j]
+        for f in range(n_fired):
+            flat[c, f] = new_flat[j, f]
+            strength[c, f] = new_strength[j, f]
+        exploration[c] = explored[j]
+        pending[c] = True
+        collected[c] = 0.0
+        output[c] = taken[j]
+    return k
+
+
 def compile_all() -> float:
     """Compile (or load from the disk cache) every kernel for its float64/int64 signature by
     calling it once on tiny inputs; returns the seconds it took. The bench reports it."""
@@ -477,4 +623,6 @@ def compile_all() -> float:
               0.0, 0.0, f, f, 0.0, 0.0, True, f, f)  # fmt: skip
     restart(f2, f, f, f, i, i, i, i, 0, tables, f, f, 0.0, 0.0, True, i2, f2, f, f, f)
     heading(f2, f, f, f, i, i, i, i, 0, f, f, 0.0, f)
+    decide(f2, b, f, f, f, f, i, i, i, i, 0, f, f, f, f, 0.0, 0.0, 0.0, 0.0, True, i, False,
+           i2, f2, f, b, f, f, f, i)  # fmt: skip
     return time.perf_counter() - start

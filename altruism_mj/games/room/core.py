@@ -71,12 +71,13 @@ from types import ModuleType
 import mujoco
 import numpy as np
 
+from altruism_mj.compiled_step import StepOutcome
 from altruism_mj.config import setting
 from altruism_mj.contract import GameStep, PlanarAction
 from altruism_mj.errors import ModelError
 from altruism_mj.games.clock import HierarchicalClock, seconds
 from altruism_mj.games.lockstep import PlanarLockstep
-from altruism_mj.robots import planar_robot
+from altruism_mj.robots import drive, planar_robot
 from altruism_mj.scene import build_scene
 
 AGENTS = ("r0", "r1", "r2", "r3", "r4")
@@ -280,6 +281,10 @@ class RoomBatch(PlanarLockstep):
         self.late_crashes = 0  # crashes found only at the end of a control period (must stay 0)
         self.near_steps = 0  # environment-control-steps that were stepped substep by substep
         self._pairs = np.triu(np.ones((N_ROBOTS, N_ROBOTS), dtype=bool), 1)
+        # advance()'s outputs, made at its first call (the rules module imports numba) and
+        # overwritten at each: values, flags, then crashed, deciding and crashed before
+        self._step_outputs: tuple[np.ndarray, ...] = ()
+        self.last_step: StepOutcome | None = None
 
     # named accessors (agent_xy, agent_vel, agent_yaw, time: PlanarLockstep) ------------------
     def crashed(self) -> np.ndarray:
@@ -419,8 +424,12 @@ class RoomBatch(PlanarLockstep):
         cfg = self.config
         ids = np.arange(self.n_envs) if ids is None else np.asarray(ids, dtype=np.int64)
         before = self.exit_rank.copy()
-        speed = cfg.speed * (np.asarray(go, dtype=bool) & self.in_room)
-        self.driver.apply(np.asarray(heading, dtype=np.float64), speed)
+        moving = np.asarray(go, dtype=bool) & self.in_room
+        if self.kernels == "numba":
+            speed = drive(self.driver, heading, moving, cfg.speed)
+        else:
+            speed = cfg.speed * moving
+            self.driver.apply(np.asarray(heading, dtype=np.float64), speed)
         self.command_speed = speed
         out = ~self.in_room  # robots that already left keep zero commands
         if out.any():
@@ -540,8 +549,64 @@ class RoomBatch(PlanarLockstep):
             deciding=deciding,
         )
 
+    def advance(self, action: PlanarAction, ids: np.ndarray | None = None) -> int:
+        """:meth:`step` without building a :class:`RoomStep`: its reward, termination and
+        success in :attr:`last_step` (the
+        :class:`~altruism_mj.compiled_step.CompiledGameStep` seam). Returns how many games
+        ended."""
+        if self.last_step is None:
+            rules, shape = _rules(), (self.n_envs, N_ROBOTS)
+            values = np.zeros((rules.N_VALUES, *shape))
+            flags = np.zeros((3, self.n_envs), dtype=bool)
+            self._step_outputs = (values, flags, *np.zeros((3, *shape), dtype=bool))
+            self.last_step = StepOutcome(values[rules.REWARD], *flags)
+        values, flags = self._step_outputs[:2]
+        if self.kernels != "numba":
+            step = self.step(action, ids)
+            values[_rules().REWARD] = step.reward
+            flags[:] = step.terminated, step.truncated, step.success
+        else:
+            self._compiled_rules(action, ids, *self._step_outputs)
+        return int(np.count_nonzero(flags[:2]))  # terminated, truncated: never both
+
     def _compiled_step(self, action: PlanarAction, ids: np.ndarray | None) -> RoomStep:
         """:meth:`step` with its rules in two kernels around :meth:`move`, the same numbers."""
+        rules, n = _rules(), self.n_envs
+        values = np.empty((rules.N_VALUES, n, N_ROBOTS))
+        flags = np.empty((3, n), dtype=bool)
+        crashed, deciding, crashed_before = np.empty((3, n, N_ROBOTS), dtype=bool)
+        exited = self._compiled_rules(action, ids, values, flags, crashed, deciding, crashed_before)
+        decision, exit_term, crash_term, team = values[rules.TERMS]
+        terms = {"exit": exit_term, "crash": crash_term, "team": team, "decision": decision}
+        split = {
+            "decision": decision,
+            "exit": values[rules.SPLIT_EXIT],
+            "crash": values[rules.SPLIT_CRASH],
+        }
+        return RoomStep.from_kernel(
+            values,
+            flags,
+            (rules.REWARD, rules.INDIVIDUAL),
+            terms,
+            split,
+            exited=exited,
+            crashed=crashed,
+            deciding=deciding,
+        )
+
+    def _compiled_rules(
+        self,
+        action: PlanarAction,
+        ids: np.ndarray | None,
+        values: np.ndarray,
+        flags: np.ndarray,
+        crashed: np.ndarray,
+        deciding: np.ndarray,
+        crashed_before: np.ndarray,
+    ) -> np.ndarray:
+        """The rules kernel before :meth:`move`, the move, and the rules kernel after it, into
+        the arrays given (:func:`altruism_mj.games.room.rules.step_rules`' outputs); returns
+        the robots that exited in the step."""
         rules = _rules()
         heading, go = action
         cfg, n = self.config, self.n_envs
@@ -549,7 +614,6 @@ class RoomBatch(PlanarLockstep):
         if masked:
             stepping = np.zeros(n, dtype=bool)
             stepping[ids] = True
-        deciding, crashed_before = np.empty((2, n, N_ROBOTS), dtype=bool)
         rules.before_step(
             self.steps,
             stepping,
@@ -561,9 +625,6 @@ class RoomBatch(PlanarLockstep):
             crashed_before,
         )
         exited = self.move(heading, go, ids)
-        crashed = np.empty((n, N_ROBOTS), dtype=bool)
-        values = np.empty((rules.N_VALUES, n, N_ROBOTS))
-        flags = np.empty((3, n), dtype=bool)
         rules.step_rules(
             self.steps,
             stepping,
@@ -582,23 +643,7 @@ class RoomBatch(PlanarLockstep):
             values,
             flags,
         )
-        decision, exit_term, crash_term, team = values[rules.TERMS]
-        terms = {"exit": exit_term, "crash": crash_term, "team": team, "decision": decision}
-        split = {
-            "decision": decision,
-            "exit": values[rules.SPLIT_EXIT],
-            "crash": values[rules.SPLIT_CRASH],
-        }
-        return RoomStep.from_kernel(
-            values,
-            flags,
-            (rules.REWARD, rules.INDIVIDUAL),
-            terms,
-            split,
-            exited=exited,
-            crashed=crashed,
-            deciding=deciding,
-        )
+        return exited
 
     def snapshot(self, action: PlanarAction | None) -> dict[str, np.ndarray]:
         """Trace frame: positions, yaws, and go (1) / stop (0) of the robots still in the room."""

@@ -60,12 +60,13 @@ from types import ModuleType
 import mujoco
 import numpy as np
 
+from altruism_mj.compiled_step import StepOutcome
 from altruism_mj.config import setting
 from altruism_mj.contract import GameStep, Policy
 from altruism_mj.errors import ModelError
 from altruism_mj.games.clock import HierarchicalClock, seconds
 from altruism_mj.games.lockstep import PlanarLockstep
-from altruism_mj.robots import PLANAR_INTERFACE, planar_robot
+from altruism_mj.robots import PLANAR_INTERFACE, drive, planar_robot
 from altruism_mj.scene import AGENT_COLORS, build_scene
 
 AGENTS = ("nora", "jean", "ivan")
@@ -259,6 +260,11 @@ class StagHuntBatch(PlanarLockstep):
         self.arrival_step = np.full((n_envs, 3), -1, dtype=np.int64)
         self._zeros = np.zeros((n_envs, 3))
         self._zeros.flags.writeable = False
+        # advance()'s outputs, the rules kernel's (see _judge), made at its first call (the
+        # rules module imports numba) and overwritten at each
+        self._arrived = np.empty((n_envs, 3), dtype=bool)
+        self._values = self._flags = np.empty(0)
+        self.last_step: StepOutcome | None = None
 
     # named accessors (agent_xy, agent_vel, agent_yaw, time: PlanarLockstep) ------------------
     def observations(self) -> np.ndarray:
@@ -293,8 +299,41 @@ class StagHuntBatch(PlanarLockstep):
 
         Pure locomotion, no rules: low-level policies are trained with this.
         """
-        self.driver.apply(np.asarray(heading, dtype=np.float64), self.config.speed * moving)
+        if self.kernels == "numba":
+            drive(self.driver, heading, moving, self.config.speed)
+        else:
+            self.driver.apply(np.asarray(heading, dtype=np.float64), self.config.speed * moving)
         self.sim.step(ids)
+
+    def advance(self, heading: np.ndarray, ids: np.ndarray | None = None) -> int:
+        """:meth:`step` without building a :class:`StagHuntStep`: its reward, termination and
+        success in :attr:`last_step` (the
+        :class:`~altruism_mj.compiled_step.CompiledGameStep` seam). Returns how many games
+        ended."""
+        if self.last_step is None:
+            rules = _rules()
+            self._values = np.zeros((rules.N_VALUES, self.n_envs, 3))
+            self._flags = np.zeros((3, self.n_envs), dtype=bool)
+            self.last_step = StepOutcome(self._values[rules.REWARD], *self._flags)
+        if self.kernels != "numba":
+            step = self.step(heading, ids)
+            self._values[_rules().REWARD] = step.reward
+            self._flags[:] = step.terminated, step.truncated, step.success
+        else:
+            stepping = self._stepping(ids)
+            free = self.committed == NONE
+            x0 = self.agent_xy()
+            self.move(heading, free, ids)
+            self._judge(x0, self.agent_xy(), stepping, self._arrived, self._values, self._flags)
+        return int(np.count_nonzero(self._flags[:2]))  # terminated, truncated: never both
+
+    def _stepping(self, ids: np.ndarray | None) -> np.ndarray | None:
+        """The (n_envs,) mask of ``ids``, or None when every game steps (ids sorted, unique)."""
+        if ids is None or len(ids) == self.n_envs:
+            return None
+        stepping = np.zeros(self.n_envs, dtype=bool)
+        stepping[ids] = True
+        return stepping
 
     def step(self, heading: np.ndarray, ids: np.ndarray | None = None) -> StagHuntStep:
         """Apply ``heading`` (n_envs, 3) for one control period to ``ids`` (default all).
@@ -305,11 +344,7 @@ class StagHuntBatch(PlanarLockstep):
         # are the same arithmetic as .sum and np.clip without their Python wrappers, and the
         # commitment and terminal bookkeeping run only in the steps that need them.
         cfg = self.config
-        if ids is None or len(ids) == self.n_envs:  # ids are sorted and unique
-            stepping = None
-        else:
-            stepping = np.zeros(self.n_envs, dtype=bool)
-            stepping[ids] = True
+        stepping = self._stepping(ids)
         free = self.committed == NONE
         x0 = self.agent_xy()
         self.move(heading, free, ids)
@@ -367,11 +402,28 @@ class StagHuntBatch(PlanarLockstep):
         self, x0: np.ndarray, x1: np.ndarray, stepping: np.ndarray | None
     ) -> StagHuntStep:
         """The rules of :meth:`step` after the physics in one kernel, the same numbers."""
-        rules = _rules()
-        cfg, n = self.config, self.n_envs
+        rules, n = _rules(), self.n_envs
         arrived = np.empty((n, 3), dtype=bool)
         values = np.empty((rules.N_VALUES, n, 3))
         flags = np.empty((3, n), dtype=bool)
+        self._judge(x0, x1, stepping, arrived, values, flags)
+        terms = dict(zip(REWARD_TERMS, values[rules.TERMS], strict=True))
+        split = dict(zip(INDIVIDUAL_TERMS, values[rules.SPLIT], strict=True))
+        rows = (rules.REWARD, rules.INDIVIDUAL)
+        return StagHuntStep.from_kernel(values, flags, rows, terms, split, arrived=arrived)
+
+    def _judge(
+        self,
+        x0: np.ndarray,
+        x1: np.ndarray,
+        stepping: np.ndarray | None,
+        arrived: np.ndarray,
+        values: np.ndarray,
+        flags: np.ndarray,
+    ) -> None:
+        """The rules kernel on a step's positions before and after it, into ``arrived``,
+        ``values`` and ``flags`` (:func:`altruism_mj.games.stag_hunt.rules.rules`)."""
+        rules, cfg = _rules(), self.config
         rules.rules(
             x0,
             x1,
@@ -392,10 +444,6 @@ class StagHuntBatch(PlanarLockstep):
             values,
             flags,
         )
-        terms = dict(zip(REWARD_TERMS, values[rules.TERMS], strict=True))
-        split = dict(zip(INDIVIDUAL_TERMS, values[rules.SPLIT], strict=True))
-        rows = (rules.REWARD, rules.INDIVIDUAL)
-        return StagHuntStep.from_kernel(values, flags, rows, terms, split, arrived=arrived)
 
     def snapshot(self, action: np.ndarray | None) -> dict[str, np.ndarray]:
         """Trace frame: every agent's position and yaw, and the heading it is about to take."""

@@ -214,6 +214,10 @@ def _step(env: RoomBatch, heading: np.ndarray, go: np.ndarray, ids: np.ndarray) 
     return env.step(PlanarAction(heading, go), None if len(ids) == env.n_envs else ids)
 
 
+def _advance(env: RoomBatch, heading: np.ndarray, go: np.ndarray, ids: np.ndarray) -> int:
+    return env.advance(PlanarAction(heading, go), None if len(ids) == env.n_envs else ids)
+
+
 def task(exp: RoomExperiment) -> HierarchicalTask:
     """The room's part of the hierarchical trainer: one HLP per run shared by the five robots,
     the robots still in the room decide, and rewards (decision costs) are paid every step."""
@@ -223,6 +227,7 @@ def task(exp: RoomExperiment) -> HierarchicalTask:
         make_grid(exp),
         low_level_policies(exp),
         heading=lambda llps, env, go: llps.heading(np.full(go.shape, GO_LLP), env.agent_xy()),
+        advance=_advance,
     )
 
 
@@ -233,11 +238,13 @@ def shared_hlp_task(
     llps: LowLevelPolicies,
     heading: Callable[[LowLevelPolicies, RoomBatch, np.ndarray], np.ndarray],
     step: Callable[..., RoomStep] = _step,
+    advance: Callable[..., int] | None = None,
 ) -> HierarchicalTask:
     """The room's HLP layout on a room-like ``core`` (``in_room``, 5 signed distances, stop/go
     actions): one HLP per run shared by the five robots, the robots still in the room decide,
     rewards are paid every step; ``heading(llps, env, go)`` is the go path (the contact room
-    uses this with its own core and go path)."""
+    uses this with its own core and go path); ``advance`` is the core's compiled step, if it
+    has one."""
     return HierarchicalTask(
         exp,
         core,
@@ -251,6 +258,7 @@ def shared_hlp_task(
         choose=lambda output: choose_go(output).reshape(-1, N_ROBOTS),
         heading=heading,
         step=step,
+        advance=advance,
         sequential=exp.learner.hlp_update == "sequential",
     )
 

@@ -140,6 +140,7 @@ def task(exp: StagHuntExperiment) -> HierarchicalTask:
         choose=lambda output: choose_llp(output).reshape(-1, 3),
         heading=lambda llps, env, choice: llps.heading(choice, env.agent_xy()),
         step=lambda env, heading, choice, ids: env.step(heading, ids),
+        advance=lambda env, heading, choice, ids: env.advance(heading, ids),
     )
 
 

@@ -1,0 +1,207 @@
+"""The compiled control step of the hierarchical trainer against the numpy reference, bit for bit.
+
+With ``learner.kernels = "numba"`` the stag hunt and the room train through the core's
+``advance`` (:class:`~altruism_mj.compiled_step.CompiledGameStep`: the planar driver's commands
+in two kernels around numpy's trigonometry, the physics, the rules kernels, no ``GameStep``
+built) and the HLP's decisions in one kernel (``kernels.decide``); with ``"numpy"`` through
+``step`` and the numpy HLP. Both must give the same bytes.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from altruism_mj.compiled_step import CompiledGameStep
+from altruism_mj.contract import PlanarAction
+from altruism_mj.games.room.core import RoomBatch, RoomConfig, door_heading
+from altruism_mj.games.stag_hunt import StagHuntBatch, StagHuntConfig
+from tests.test_kernels import GRIDS, inputs, same
+from training.games.room.learning import RoomExperiment
+from training.games.room.learning import task as room_task
+from training.games.stag_hunt.learning import StagHuntExperiment
+from training.games.stag_hunt.learning import task as stag_task
+from training.learners.facl import TrainingDiverged
+from training.learners.fuzzy import FuzzyGrid
+from training.learners.hierarchical import HighLevelPolicy, SlotFACL
+from training.learners.hierarchical_trainer import train_hierarchical
+
+
+@pytest.mark.parametrize("core", [StagHuntBatch, RoomBatch])
+def test_the_compiled_commands_are_the_drivers_apply(core):
+    """``drive``'s two kernels and numpy's trigonometry write the state rows ``apply`` writes:
+    headings far outside [-pi, pi], exactly pi, -0.0, robots that stop and go."""
+    config = StagHuntConfig() if core is StagHuntBatch else RoomConfig()
+    rng = np.random.default_rng(0)
+    n = 7
+    applied, commanded = core(n, config), core(n, config)
+    starts = applied.sample_starts(rng, n)
+    for env in (applied, commanded):
+        env.reset(np.arange(n), starts)
+    for k in range(30):
+        heading = rng.uniform(-7.0, 7.0, (n, core.n_agents))
+        heading[0, 0], heading[1, 1] = np.pi, -0.0
+        moving = rng.random(heading.shape) < 0.7
+        applied.driver.apply(heading, config.speed * moving)
+        speeds = commanded.driver.command(heading, moving, config.speed)
+        assert same(speeds, config.speed * moving)
+        assert same(applied.sim.state, commanded.sim.state), k
+        applied.sim.step()
+        commanded.sim.step()
+
+
+def _play_both(core, config, action, n: int, steps: int, seed: int):
+    """``step`` on one batch and ``advance`` on another, the same actions, masks and resets;
+    asserts after every step that the outcomes and the state rows are the same bytes."""
+    rng = np.random.default_rng(seed)
+    stepped, advanced = core(n, config), core(n, config)
+    assert isinstance(advanced, CompiledGameStep)
+    starts = stepped.sample_starts(rng, 4 * steps)
+    used = n
+    for env in (stepped, advanced):
+        env.w = np.linspace(0.0, 1.0, n)
+        env.reset(np.arange(n), starts[:n])
+    ended_games = 0
+    live = np.ones(n, dtype=bool)
+    for k in range(steps):
+        act = action(stepped, rng)
+        ids = np.arange(n) if k % 3 == 0 else np.flatnonzero(live)
+        ids_or_all = None if len(ids) == n else ids
+        step = stepped.step(act, ids_or_all)
+        ended = advanced.advance(act, ids_or_all)
+        for name in ("reward", "terminated", "truncated", "success"):
+            assert same(getattr(step, name), getattr(advanced.last_step, name)), (k, name)
+        assert same(stepped.sim.state, advanced.sim.state), k
+        done = np.flatnonzero(step.terminated | step.truncated)
+        assert ended == len(done)
+        ended_games += len(done)
+        if len(done):
+            for env in (stepped, advanced):
+                env.reset(done, starts[used : used + len(done)])
+            used += len(done)
+        live = rng.random(n) < 0.85
+    return ended_games, advanced
+
+
+def _stag_action(env: StagHuntBatch, rng: np.random.Generator) -> np.ndarray:
+    goals = env.config.goals()
+    aim = goals[rng.integers(0, 2, (env.n_envs, 3))] - env.agent_xy()
+    return np.arctan2(aim[..., 1], aim[..., 0]) + rng.normal(0.0, 0.3, (env.n_envs, 3))
+
+
+def _room_action(env: RoomBatch, rng: np.random.Generator) -> PlanarAction:
+    heading = door_heading(env.agent_xy()) + rng.normal(0.0, 0.3, (env.n_envs, 5))
+    return PlanarAction(heading, rng.random((env.n_envs, 5)) < 0.8)
+
+
+@pytest.mark.parametrize("n", [1, 9])
+def test_stag_hunt_advance_is_step(n):
+    ended, _ = _play_both(StagHuntBatch, StagHuntConfig(), _stag_action, n, 300, seed=n)
+    assert ended > n  # games ended and restarted (commitments and time limits)
+
+
+@pytest.mark.parametrize("n", [1, 8])
+def test_room_advance_is_step(n):
+    ended, advanced = _play_both(RoomBatch, RoomConfig(), _room_action, n, 1500, seed=n)
+    assert ended > n
+    assert advanced.near_steps > 0  # rooms stepped substep by substep (robots close) ran too
+
+
+def _hlp_pair(grid: FuzzyGrid, slots: int, learners: int, order, rng, clip: bool):
+    learner = rng.integers(0, learners, slots)
+    gamma, sigma = rng.random(learners), rng.random(learners)
+    pair = []
+    for backend in ("numba", "numpy"):
+        facl = SlotFACL(
+            grid,
+            learners,
+            gamma=gamma,
+            sigma=sigma,
+            alpha=0.3,
+            beta=0.15,
+            output_limits=(-1.0, 1.0),
+            clip_exploration=clip,
+            kernels=backend,
+        )
+        weights = np.random.default_rng(1).normal(0.0, 1.0, (2, learners, grid.n_rules))
+        facl.core.actor[:], facl.core.critic[:] = weights
+        pair.append(HighLevelPolicy(facl, learner, order))
+    return pair
+
+
+@pytest.mark.parametrize("clip", [True, False])
+@pytest.mark.parametrize("sequential", [False, True], ids=["synchronous", "sequential"])
+@pytest.mark.parametrize(("ranges", "mfs"), [GRIDS[1], GRIDS[3], GRIDS[4]])
+def test_the_compiled_decide_is_the_numpy_hlp(ranges, mfs, sequential, clip):
+    """60 decision rounds of slots sharing learners, with rewards collected between them and
+    episodes finished: every table and every piece of bookkeeping the same bytes."""
+    grid = FuzzyGrid(ranges, mfs)
+    rng = np.random.default_rng(3)
+    slots, learners = 15, 4
+    order = np.tile(np.arange(5), 3) if sequential else None
+    compiled, reference = _hlp_pair(grid, slots, learners, order, rng, clip)
+    for _ in range(60):
+        obs = inputs(grid, rng, slots)
+        deciding = rng.random(slots) < 0.6
+        noise = rng.standard_normal(slots)
+        outputs = [hlp.decide(obs, deciding, noise).copy() for hlp in (compiled, reference)]
+        assert same(*outputs)
+        reward = rng.standard_normal(slots)
+        ending = rng.random(slots) < 0.15
+        for hlp in (compiled, reference):
+            hlp.collect(reward)
+            hlp.finish(ending)
+    fields = ("flat", "strength", "exploration", "pending", "collected", "output", "decisions")
+    for name in fields:
+        assert same(getattr(compiled, name), getattr(reference, name)), name
+    for table in ("actor", "critic"):
+        assert same(getattr(compiled.facl, table), getattr(reference.facl, table)), table
+
+
+@pytest.mark.parametrize("what", ["TD error", "HLP output"])
+def test_the_compiled_decide_names_what_diverged(what):
+    grid = FuzzyGrid(*GRIDS[1])
+    rng = np.random.default_rng(4)
+    for hlp in _hlp_pair(grid, 6, 2, None, rng, clip=True):
+        obs = inputs(grid, rng, 6)
+        hlp.decide(obs, np.ones(6, dtype=bool), np.zeros(6))
+        if what == "TD error":
+            hlp.collect(np.array([0.0, np.nan, 0.0, 0.0, np.inf, 0.0]))
+            noise = np.zeros(6)
+        else:
+            noise = np.array([0.0, 0.0, np.nan, 0.0, 0.0, 0.0])
+        with pytest.raises(TrainingDiverged, match=f"non-finite {what} at control step 1"):
+            hlp.decide(obs, np.ones(6, dtype=bool), noise)
+
+
+def _trained(task, kernels: str, episodes: int):
+    exp = task.exp
+    exp = dataclasses.replace(
+        exp,
+        learner=dataclasses.replace(exp.learner, kernels=kernels, games_per_run=3),
+        train=dataclasses.replace(exp.train, episodes=episodes),
+    )
+    genes = [{**dict.fromkeys(task.gamma_genes, 0.9), "w": w, "sigma": 0.5} for w in (0.0, 0.7)]
+    return train_hierarchical(
+        dataclasses.replace(task, exp=exp), genes, np.random.SeedSequence(2).spawn(2)
+    )
+
+
+@pytest.mark.parametrize("game", ["stag_hunt", "room"])
+def test_the_compiled_hierarchical_training_is_the_numpy_training(game):
+    """Whole trainings of two runs, compiled against numpy: the same weights and outcomes
+    (LLPs trained briefly and not cached: any LLP will do for the comparison)."""
+    make, exp_type, episodes = {
+        "stag_hunt": (stag_task, StagHuntExperiment, 40),
+        "room": (room_task, RoomExperiment, 8),
+    }[game]
+    exp = exp_type()
+    llp = dataclasses.replace(exp.learner.llp, episodes=40, cache="")
+    exp = dataclasses.replace(exp, learner=dataclasses.replace(exp.learner, llp=llp))
+    task = make(exp)
+    compiled, reference = _trained(task, "numba", episodes), _trained(task, "numpy", episodes)
+    for name in ("actor", "critic", "success", "episode_steps"):
+        assert same(getattr(compiled, name), getattr(reference, name)), name
+    assert compiled.env_steps == reference.env_steps
