@@ -139,6 +139,13 @@ class PlanarDriver:
         self.origin = data.xpos[bases, :2].copy()  # (agents, 2)
         self.height = data.xpos[bases, 2].copy()  # (agents,) the slides keep it
 
+    @property
+    def xy_columns(self) -> np.ndarray | None:
+        """(n_agents, 2) the state columns of each robot's x and y slides (the position is
+        these plus :attr:`origin`), for a kernel that reads poses itself; None with the
+        caller-owned rows of the bench."""
+        return self._xy_columns
+
     def xy(self, ids: np.ndarray | None = None) -> np.ndarray:
         """(n_envs, n_agents, 2) world position, m (rows ``ids`` only when given)."""
         columns = self._xy_columns

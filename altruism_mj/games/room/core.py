@@ -369,11 +369,11 @@ class RoomBatch(PlanarLockstep):
         (the next physics step's ``xy0``, without a second gather).
         """
         cfg = self.config
+        if self.kernels == "numba":
+            xy, parked = self._compiled_judge(ids, xy0, sub0, nsub)
+            return self.agent_xy(ids) if parked else xy
         xy = self.agent_xy(ids)
         hull = xy if self._hull_is_xy else self.driver.point(self.hull_offset, ids)
-        if self.kernels == "numba":
-            parked = self._compiled_judge(ids, hull, xy, xy0, sub0, nsub)
-            return self.agent_xy(ids) if parked else xy
         inside = self.in_room[ids]
         gap2 = ((hull[:, :, None] - hull[:, None]) ** 2).sum(-1)
         touching = (gap2 < cfg.crash_distance**2) & inside[:, :, None] & inside[:, None]
@@ -460,24 +460,17 @@ class RoomBatch(PlanarLockstep):
         return new_exit
 
     def _compiled_judge(
-        self,
-        ids: np.ndarray,
-        hull: np.ndarray,
-        xy: np.ndarray,
-        xy0: np.ndarray,
-        sub0: int,
-        nsub: int,
-    ) -> bool:
+        self, ids: np.ndarray, xy0: np.ndarray, sub0: int, nsub: int
+    ) -> tuple[np.ndarray, bool]:
         """:meth:`_judge` in a kernel; only the parking of robots that left stays here.
 
-        Returns whether a robot was parked."""
+        Returns the positions judged (len(ids), 5, 2) and whether a robot was parked. A robot
+        whose hull is its xy, with its slides in the state rows, is read there by the kernel
+        (``judge_rows``); any other through the driver."""
         rules = _rules()
         cfg = self.config
         park = np.empty((2, len(ids) * N_ROBOTS), dtype=np.int64)
-        crashes, exits = rules.judge(
-            hull,
-            xy,
-            xy0,
+        rest = (
             ids,
             self.in_room,
             self.steps,
@@ -492,6 +485,15 @@ class RoomBatch(PlanarLockstep):
             EXIT_Y,
             park,
         )
+        columns = getattr(self.driver, "xy_columns", None)  # PlanarDriver's
+        if self._hull_is_xy and columns is not None:
+            xy = np.empty((len(ids), N_ROBOTS, 2))
+            state, origin = self.sim.state, self.driver.origin
+            crashes, exits = rules.judge_rows(state, columns, origin, xy, xy0, *rest)
+        else:
+            xy = self.agent_xy(ids)
+            hull = xy if self._hull_is_xy else self.driver.point(self.hull_offset, ids)
+            crashes, exits = rules.judge(hull, xy, xy0, *rest)
         if crashes and nsub > 1:
             self.late_crashes += crashes
         if crashes:
@@ -499,7 +501,7 @@ class RoomBatch(PlanarLockstep):
         if exits:
             done = slice(crashes, crashes + exits)
             self._park(park[0, done], park[1, done], EXIT_PARK)
-        return bool(crashes or exits)
+        return xy, bool(crashes or exits)
 
     def step(self, action: PlanarAction, ids: np.ndarray | None = None) -> RoomStep:
         """One control step of the game for ``ids`` (default all); others stand still, reward 0.

@@ -135,6 +135,40 @@ def judge(
 
 
 @kernel
+def judge_rows(
+    state: np.ndarray,
+    xy_columns: np.ndarray,
+    origin: np.ndarray,
+    xy: np.ndarray,
+    xy0: np.ndarray,
+    ids: np.ndarray,
+    in_room: np.ndarray,
+    steps: np.ndarray,
+    crash_step: np.ndarray,
+    exit_time: np.ndarray,
+    exit_rank: np.ndarray,
+    sub0: int,
+    nsub: int,
+    substeps: int,
+    timestep: float,
+    crash2: float,
+    exit_y: float,
+    park: np.ndarray,
+) -> tuple[int, int]:
+    """:func:`judge` of robots whose hull is their xy (slides and a yaw hinge, the hull on the
+    yaw axis), read from the state rows of ``ids`` at ``xy_columns`` (5, 2) plus ``origin``
+    into ``xy`` (len(ids), 5, 2): ``PlanarDriver.xy(ids)``'s numbers, without its gather."""
+    for k in range(len(ids)):
+        for i in range(N_ROBOTS):
+            for d in range(2):
+                xy[k, i, d] = state[ids[k], xy_columns[i, d]] + origin[i, d]
+    return judge(
+        xy, xy, xy0, ids, in_room, steps, crash_step, exit_time, exit_rank, sub0, nsub,
+        substeps, timestep, crash2, exit_y, park,
+    )  # fmt: skip
+
+
+@kernel
 def rank_exits(exit_rank: np.ndarray, exit_time: np.ndarray, new_exit: np.ndarray) -> None:
     """``core.rank_exits`` in place: this step's exits (ranked ``N_ROBOTS``) get the ranks after
     the earlier ones by exit time, exact ties to the lower index; ``new_exit`` marks them."""
@@ -280,6 +314,9 @@ def compile_all() -> None:
     may_touch(xy, xy, ids, f, b, 1.0, 1.0, np.zeros(1, bool))
     judge(xy, xy, xy, ids, b, one, i64, f, i64, 0, 1, 1, 1.0, 1.0, 1.0,
           np.zeros((2, N_ROBOTS), np.int64))  # fmt: skip
+    judge_rows(np.zeros((1, 4)), np.zeros((N_ROBOTS, 2), np.int64), np.zeros((N_ROBOTS, 2)), xy,
+               xy, ids, b, one, i64, f, i64, 0, 1, 1, 1.0, 1.0, 1.0,
+               np.zeros((2, N_ROBOTS), np.int64))  # fmt: skip
     rank_exits(i64, f, b)
     before_step(one, NO_MASK, False, 1, b, i64, b, b)
     step_rules(one, NO_MASK, False, 1, b, i64, i64, b, b, np.zeros(1), np.zeros(N_ROBOTS), 1.0,
