@@ -77,7 +77,7 @@ from altruism_mj.contract import GameStep, PlanarAction
 from altruism_mj.errors import ModelError
 from altruism_mj.games.clock import HierarchicalClock, seconds
 from altruism_mj.games.lockstep import PlanarLockstep
-from altruism_mj.robots import drive, planar_robot
+from altruism_mj.robots import PlanarDriver, drive, planar_robot
 from altruism_mj.scene import build_scene
 
 AGENTS = ("r0", "r1", "r2", "r3", "r4")
@@ -485,11 +485,11 @@ class RoomBatch(PlanarLockstep):
             EXIT_Y,
             park,
         )
-        columns = getattr(self.driver, "xy_columns", None)  # PlanarDriver's
-        if self._hull_is_xy and columns is not None:
+        driver = self.driver
+        if self._hull_is_xy and isinstance(driver, PlanarDriver) and driver.xy_columns is not None:
             xy = np.empty((len(ids), N_ROBOTS, 2))
-            state, origin = self.sim.state, self.driver.origin
-            crashes, exits = rules.judge_rows(state, columns, origin, xy, xy0, *rest)
+            state, columns = self.sim.state, driver.xy_columns
+            crashes, exits = rules.judge_rows(state, columns, driver.origin, xy, xy0, *rest)
         else:
             xy = self.agent_xy(ids)
             hull = xy if self._hull_is_xy else self.driver.point(self.hull_offset, ids)
