@@ -175,8 +175,8 @@ def format_table(report: dict[str, Any]) -> str:
         )
     lines.append(
         "Batch@period: the scene on Batch at the trainer's size, one control period a call, one "
-        "process per worker; train/it: training / that (above 1 where the training's robots "
-        "rest, park or commit, which costs less physics than the scene's)"
+        "process per worker, over the limit's ~100 steps from the starts; train/it: training / "
+        "that (the physics of a training's own states costs more or less than the scene's)"
     )
     lines.extend(_kernel_lines(report))
     for name, g in report["games"].items():
