@@ -229,9 +229,10 @@ def test_the_contact_rooms_selfish_counterpart_is_named_by_the_go_path_it_keeps(
     spec = game_spec("room_contact")
     named = {
         go: game.selfish_name(load_game_experiment(game, "smoke", [f"learner.llp.go={go}"]))
-        for go in ("learned", "scripted")
+        for go in ("recorded", "learned", "scripted")
     }
     assert named == {
+        "recorded": f"{spec.selfish} (with the learned go LLP test set v2 records)",
         "learned": f"{spec.selfish} (with the learned go LLP)",
         "scripted": f"{spec.selfish} (with the scripted go path)",
     }

@@ -134,10 +134,16 @@ def recorded_go(table: Mapping[str, Any]) -> Steer:
     return go if axis is None else mirrored(go, float(axis))
 
 
+def recorded_certification(version: int = ROOM_CONTACT_VERSION) -> dict[str, Any]:
+    """The ``certification`` record of a shipped version: the procedure and the counts, and
+    for v2 the learned go LLP (``go_llp``), the LLP settings and the physics it was trained in."""
+    data = json.loads(testset_path(_HERE, "room_contact", version).read_text())
+    return data.get("certification", {})
+
+
 def recorded_llp(version: int = ROOM_CONTACT_VERSION) -> dict[str, Any] | None:
     """The go LLP table a version was certified with (``go_llp``), or None (v1: none)."""
-    data = json.loads(testset_path(_HERE, "room_contact", version).read_text())
-    return data.get("certification", {}).get("go_llp")
+    return recorded_certification(version).get("go_llp")
 
 
 def generate_room_contact(

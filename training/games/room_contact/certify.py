@@ -24,6 +24,7 @@ from altruism_mj.games.room_contact import testset as contact_testset
 from altruism_mj.games.room_contact.testset import (
     ROOM_CONTACT_VERSIONS,
     certify_room_contact,
+    recorded_certification,
     recorded_go,
     recorded_llp,
     write_room_contact,
@@ -78,7 +79,9 @@ def write(exp: learning.RoomContactExperiment, version: int = 2) -> Path:
 def certified(exp: learning.RoomContactExperiment, version: int | None = None) -> bool:
     """Whether test set ``version`` (default the experiment's) was certified for this
     experiment: the default game, and its go path among those the set was certified on (v1:
-    the scripted path; v2: the scripted path and the learned LLP recorded in the file)."""
+    the scripted path; v2: the scripted path and the learned LLP recorded in the file, which
+    ``go = "recorded"`` steers by and ``go = "learned"`` matches only where training it gives
+    the recorded weights)."""
     version = exp.test_version if version is None else version
     if exp.game != RoomContactConfig() or version not in ROOM_CONTACT_VERSIONS:
         return False
@@ -87,6 +90,8 @@ def certified(exp: learning.RoomContactExperiment, version: int | None = None) -
     recorded = recorded_llp(version)
     if recorded is None:
         return False
+    if exp.learner.llp.go == "recorded":
+        return not learning.recorded_differences(exp, recorded_certification(version))
     table = llp_table(exp)
     return recorded.get("mirror_x") == table["mirror_x"] and same_llp(recorded, table)
 

@@ -9,8 +9,15 @@ by the five wheeled robots, over a "go" LLP.
   this game's smaller scale in the configs.
 - **LLP "go"**, chosen by ``learner.llp.go``:
 
-  - ``"learned"`` (the shipped configs): the room's FACL go LLP (input (x, y), output a
-    heading), trained with :func:`training.learners.hierarchical.train_llp` on one wheeled
+  - ``"recorded"`` (the shipped configs): the learned go LLP below as test set v2 records it,
+    the weights the set was certified on, the same everywhere. Training it again can give
+    other weights (with mujoco 4.2.0 instead of the 4.1.0 it was trained with, 12 of its 36
+    weights differ by up to 0.10; 4.1.0 gives them bit for bit on the same machine: 2000
+    episodes of contacts amplify the physics' last-bit changes), and a set is certified for
+    one LLP, so the benchmark ships the LLP with it.
+    :func:`recorded_llps` refuses LLP settings or physics other than those it was trained in.
+  - ``"learned"``: the room's FACL go LLP (input (x, y), output a
+    heading), trained here with :func:`training.learners.hierarchical.train_llp` on one wheeled
     robot alone in this scene (the other four parked outside, frictional walls and door), to
     pass within ``door_width / 2 - radius`` of the exit point (the room's goal and arrival
     terminal), and cached like the room's. The wheeled robot's heading loop turns the heading
@@ -30,12 +37,14 @@ The loop is :func:`training.learners.hierarchical_trainer.train_hierarchical`.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+import json
+from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
 from altruism_mj.config import setting
 from altruism_mj.contract import Policy
+from altruism_mj.errors import ConfigError
 from altruism_mj.games.room import go_along
 from altruism_mj.games.room.testset import Steer
 from altruism_mj.games.room_contact import (
@@ -46,7 +55,11 @@ from altruism_mj.games.room_contact import (
     steer,
 )
 from altruism_mj.games.room_contact.core import fold_x, mirrored, unfold_heading
-from altruism_mj.games.room_contact.testset import ROOM_CONTACT_VERSION, room_contact_tests
+from altruism_mj.games.room_contact.testset import (
+    ROOM_CONTACT_VERSION,
+    recorded_certification,
+    room_contact_tests,
+)
 from training.games.room.learning import (
     GENES,
     GO_LLP,
@@ -76,11 +89,13 @@ from training.learners.hierarchical_trainer import HierarchicalExperiment, Hiera
 
 __all__ = [
     "AGENTS", "EXPERIMENT", "GENES", "RoomContactExperiment", "RoomContactRollout", "evaluate",
-    "go_steer", "go_success", "greedy_policy", "learning_step", "low_level_policies", "replay",
-    "selfish_policy", "selfish_steering", "task", "train",
+    "go_steer", "go_success", "greedy_policy", "learning_step", "low_level_policies",
+    "recorded_llps", "replay", "selfish_policy", "selfish_steering", "task", "train",
 ]  # fmt: skip
 
-GO_PATHS = ("scripted", "learned")
+GO_PATHS = ("scripted", "learned", "recorded")
+#: the go paths that steer by a FACL go LLP (the others follow the game's door-line path)
+LLP_GO_PATHS = ("learned", "recorded")
 #: the game config fields that change the go LLP (with the robot and the start box): the
 #: room's and the contact friction
 LLP_FIELDS = (*ROOM_LLP_FIELDS, "robot_friction", "wall_friction")
@@ -92,8 +107,10 @@ class ContactLLPConfig(LLPConfig):
 
     go: str = setting(
         "scripted",
-        "the go low-level policy: the FACL LLP trained on the wheeled robot in this scene"
-        " (learned) or the game's door-line path (scripted: test set v1's and older runs')",
+        "the go low-level policy: the FACL LLP learned on the wheeled robot in this scene, as"
+        " the test set records it (recorded: the one it was certified on, the same everywhere)"
+        " or trained here (learned: the weights can change with the MuJoCo version), or the game's"
+        " door-line path (scripted: test set v1's and older runs')",
         choices=GO_PATHS,
     )
     mirror: bool = setting(
@@ -162,8 +179,11 @@ def solo_mover(exp: RoomContactExperiment, n: int, nthread: int = 0) -> Mover:
 
 
 def low_level_policies(exp: RoomContactExperiment) -> LowLevelPolicies:
-    """The learned go LLP of this game (memoised, cached on disk, or trained): the room's LLP
-    task with a mover over this game's core (one wheeled robot, the others parked)."""
+    """The learned go LLP of this game: the test set's record (``go = "recorded"``), or
+    memoised, cached on disk, or trained here: the room's LLP task with a mover over this
+    game's core (one wheeled robot, the others parked)."""
+    if exp.learner.llp.go == "recorded":
+        return recorded_llps(exp)
     game, settings = exp.game, exp.learner.llp
     goal, radius = llp_goal(game.room())
 
@@ -179,6 +199,46 @@ def low_level_policies(exp: RoomContactExperiment) -> LowLevelPolicies:
         )
 
     return game_llps(game, settings, llp_task)
+
+
+def recorded_differences(exp: RoomContactExperiment, certification: dict) -> list[str]:
+    """The LLP settings and physics fields of ``exp`` that differ from those the recorded go
+    LLP was trained with (``certification``: the test set's record), as ``name=recorded``."""
+    settings = {k: v for k, v in asdict(exp.learner.llp).items() if k not in ("cache", "go")}
+    game = {k: getattr(exp.game, k) for k in (*LLP_FIELDS, "robot")}
+    differs = []
+    for prefix, ours, theirs in (
+        ("learner.llp", settings, certification.get("llp_settings", {})),
+        ("game", game, certification.get("game", {})),
+    ):
+        for key, value in ours.items():
+            recorded = theirs.get(key)
+            if json.loads(json.dumps(value)) != recorded:
+                differs.append(f"{prefix}.{key}={json.dumps(recorded)}")
+    return differs
+
+
+def recorded_llps(exp: RoomContactExperiment) -> LowLevelPolicies:
+    """The go LLP the experiment's test set records (``go = "recorded"``), as the learning
+    side's LLPs; a one-line error when the set records none or the experiment's LLP settings
+    or physics are not those it was trained with (then its certificate would not apply)."""
+    version = exp.test_version
+    certification = recorded_certification(version)
+    table = certification.get("go_llp")
+    where = f"learner.llp.go = 'recorded': room_contact test set v{version}"
+    if table is None:
+        raise ConfigError(f"{where} records no go LLP; use 'learned' or 'scripted'")
+    differs = recorded_differences(exp, certification)
+    if differs:
+        raise ConfigError(
+            f"{where}'s go LLP was trained with {', '.join(differs)}; set those, or"
+            " learner.llp.go = 'learned' to train one for these settings"
+        )
+    if (table.get("mirror_x") is not None) != exp.learner.llp.mirror:
+        raise ConfigError(f"{where}'s go LLP has mirror_x = {table.get('mirror_x')}")
+    grid = FuzzyGrid([(float(a), float(b)) for a, b in table["ranges"]], table["mfs"])
+    actor = np.array([table["actor"]], dtype=np.float64)
+    return LowLevelPolicies(grid, actor, np.array([float(table["centre"])]), ("go",))
 
 
 def go_success(exp: RoomContactExperiment, starts: np.ndarray) -> np.ndarray:
@@ -205,7 +265,7 @@ def llp_steer(llps: LowLevelPolicies, mirror: bool) -> Steer:
 
 def go_steer(exp: RoomContactExperiment) -> Steer:
     """The go path of ``exp``: the learned LLP, or the game's scripted path."""
-    if exp.learner.llp.go == "learned":
+    if exp.learner.llp.go in LLP_GO_PATHS:
         return llp_steer(low_level_policies(exp), exp.learner.llp.mirror)
     return steer(exp.game)
 
@@ -226,7 +286,7 @@ def task(exp: RoomContactExperiment) -> HierarchicalTask:
     decide, time and damage costs are paid every step; going follows the go LLP."""
     core = RoomContactBatch  # a room-like core (in_room, stop/go)
     grid = make_grid(exp)  # type: ignore[arg-type]  # the room's grid over the same learner
-    if exp.learner.llp.go == "learned":
+    if exp.learner.llp.go in LLP_GO_PATHS:
         mirror = exp.learner.llp.mirror
         return shared_hlp_task(
             exp,
@@ -277,7 +337,10 @@ def selfish_policy(exp: RoomContactExperiment, n_envs: int) -> Policy:
 
 def selfish_steering(exp: RoomContactExperiment) -> str:
     """The go path :func:`selfish_policy` keeps, in words: it follows ``learner.llp.go``."""
-    return "the learned go LLP" if exp.learner.llp.go == "learned" else "the scripted go path"
+    go = exp.learner.llp.go
+    if go == "recorded":
+        return f"the learned go LLP test set v{exp.test_version} records"
+    return "the learned go LLP" if go == "learned" else "the scripted go path"
 
 
 def evaluate(
