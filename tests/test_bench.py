@@ -356,3 +356,23 @@ def test_naive_room_hlp_update_matches_the_slot_facl(naive_room):
         dense._learn([(i, phis_next[i] @ dense.z) for i in range(3)])
     np.testing.assert_allclose(dense.w, sparse.actor[0], atol=1e-10)
     np.testing.assert_allclose(dense.z, sparse.critic[0], atol=1e-10)
+
+
+def test_calibration_times_a_warm_training_not_a_kernels_first_call(monkeypatch):
+    """The first training long enough to restart games calls kernels the warm-up did not, so
+    its time can be mostly compilation: calibrating on it sized the timed trainings to a few
+    dozen early (long) episodes. The deciding sample is played again and that timing used."""
+    from training.bench import workers
+
+    played: list[int] = []
+
+    def sample(learning, exp, batch, episodes, seed):
+        played.append(episodes)
+        first = played.count(episodes) == 1 and episodes == 16
+        seconds = 1.5 if first else 0.01 * episodes  # a 1.4 s compile in the first of 16
+        return workers.TrainSample(100 * episodes, seconds, episodes * batch, 10.0)
+
+    monkeypatch.setattr(workers, "train_sample", sample)
+    # 16 episodes took 1.5 s cold and 0.16 s warm: go on to 256 (2.56 s, twice); 1000 fill 10 s
+    assert workers.calibrate(None, None, batch=4, seconds=10.0) == 1000
+    assert played == [1, 4, 16, 16, 64, 256, 256]

@@ -172,13 +172,24 @@ def run_parallel(jobs: list[dict[str, Any]]) -> list[dict[str, Any]]:
 
 
 def calibrate(learning: GameLearning, exp: Any, batch: int, seconds: float) -> int:
-    """Episodes per run that make one training last about ``seconds`` on this machine."""
-    episodes, spent = 1, 0.0
+    """Episodes per run that make one training last about ``seconds`` on this machine.
+
+    The sample that decides is played twice and the second timing used: the first training
+    long enough to restart games or mask finished runs is also the first to call those
+    kernels, and on a cold kernel cache their compilation (about a second) would otherwise
+    be timed as training. Then the timed trainings were a few dozen episodes long, their
+    episodes the long early ones, and the paper projection, which scales by the mean episode
+    length, read three times too high (the hallway at batch 4: 1164 against 375 CPU-hours).
+    """
+    episodes, spent, enough = 1, 0.0, min(1.0, seconds / 4)
     while True:
         sample = train_sample(learning, exp, batch, episodes, 1000)
         spent += sample.seconds
-        if sample.seconds >= min(1.0, seconds / 4) or spent >= seconds:
-            return max(1, round(episodes * seconds / max(sample.seconds, 1e-6)))
+        if sample.seconds >= enough or spent >= seconds:
+            sample = train_sample(learning, exp, batch, episodes, 1000)  # now warm
+            spent += sample.seconds
+            if sample.seconds >= enough or spent >= seconds:
+                return max(1, round(episodes * seconds / max(sample.seconds, 1e-6)))
         episodes *= 4
 
 
