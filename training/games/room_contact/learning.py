@@ -234,8 +234,6 @@ def recorded_llps(exp: RoomContactExperiment) -> LowLevelPolicies:
             f"{where}'s go LLP was trained with {', '.join(differs)}; set those, or"
             " learner.llp.go = 'learned' to train one for these settings"
         )
-    if (table.get("mirror_x") is not None) != exp.learner.llp.mirror:
-        raise ConfigError(f"{where}'s go LLP has mirror_x = {table.get('mirror_x')}")
     grid = FuzzyGrid([(float(a), float(b)) for a, b in table["ranges"]], table["mfs"])
     actor = np.array([table["actor"]], dtype=np.float64)
     return LowLevelPolicies(grid, actor, np.array([float(table["centre"])]), ("go",))
