@@ -150,6 +150,8 @@ def test_llps_are_cached_by_key_and_reused(llp_exp, tmp_path, monkeypatch):
         tmp_path, f"learner.llp.cache='{tmp_path / 'elsewhere'}'", "learner.llp.episodes=40"
     )
     assert key == hierarchical.llp_key(other_folder.learner.llp, game.stag, llp_context(game))
+    monkeypatch.setattr(hierarchical.mujoco, "__version__", "0.0.0")  # other physics, other LLP
+    assert key != hierarchical.llp_key(exp.learner.llp, game.stag, llp_context(game))
 
 
 # training -------------------------------------------------------------------------------------

@@ -35,6 +35,7 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any, Protocol
 
+import mujoco
 import numpy as np
 
 from altruism_mj.config import setting, to_dict
@@ -262,9 +263,19 @@ def segment_reaches(x0: np.ndarray, x1: np.ndarray, goal: np.ndarray, radius: fl
 
 
 def llp_key(settings: LLPConfig, goal: Sequence[float], context: Mapping[str, Any]) -> str:
-    """Cache key: a hash of the LLP settings (but the cache folder), goal and game context."""
+    """Cache key: a hash of the LLP settings (but the cache folder), goal, game context and
+    MuJoCo version. The version is in it because an LLP's training amplifies the physics'
+    last-bit changes: the contact room's go LLP trained with mujoco 4.2.0 differs from the
+    4.1.0 one in 12 of 36 weights, by up to 0.10, and a cached LLP of another version had hidden
+    that (docs/room_contact.md)."""
     data = {k: v for k, v in asdict(settings).items() if k != "cache"}
-    payload = {"format": LLP_FORMAT, "llp": data, "goal": [float(g) for g in goal], **context}
+    payload = {
+        "format": LLP_FORMAT,
+        "llp": data,
+        "goal": [float(g) for g in goal],
+        "mujoco": mujoco.__version__,
+        **context,
+    }
     text = json.dumps(payload, sort_keys=True, default=list)
     return hashlib.sha256(text.encode()).hexdigest()[:20]
 
