@@ -13,7 +13,7 @@ bit for bit as the learning side's LLP, so the benchmark replays the procedure f
 from __future__ import annotations
 
 import json
-from dataclasses import asdict, replace
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -51,12 +51,7 @@ def llp_record(exp: learning.RoomContactExperiment) -> dict[str, Any]:
     llp = learning.llp_steer(learning.low_level_policies(exp), exp.learner.llp.mirror)
     if not steers_alike(recorded_go(table), llp):
         raise RuntimeError("the recorded LLP table does not reproduce the LLP's headings exactly")
-    game = exp.game
-    return {
-        "go_llp": table,
-        "llp_settings": {k: v for k, v in asdict(exp.learner.llp).items() if k != "cache"},
-        "game": {k: getattr(game, k) for k in learning.LLP_FIELDS} | {"robot": game.robot},
-    }
+    return {"go_llp": table} | learning.llp_provenance(exp)
 
 
 def certify(exp: learning.RoomContactExperiment) -> tuple[list[Any], dict[str, Any]]:

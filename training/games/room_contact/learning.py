@@ -201,20 +201,27 @@ def low_level_policies(exp: RoomContactExperiment) -> LowLevelPolicies:
     return game_llps(game, settings, llp_task)
 
 
+def llp_provenance(exp: RoomContactExperiment) -> dict[str, dict]:
+    """What a test-set file records of how its go LLP was made (besides its table): the LLP
+    settings (but the cache folder) and the physics fields that change it, with the robot."""
+    return {
+        "llp_settings": {k: v for k, v in asdict(exp.learner.llp).items() if k != "cache"},
+        "game": {k: getattr(exp.game, k) for k in LLP_FIELDS} | {"robot": exp.game.robot},
+    }
+
+
 def recorded_differences(exp: RoomContactExperiment, certification: dict) -> list[str]:
     """The LLP settings and physics fields of ``exp`` that differ from those the recorded go
-    LLP was trained with (``certification``: the test set's record), as ``name=recorded``."""
-    settings = {k: v for k, v in asdict(exp.learner.llp).items() if k not in ("cache", "go")}
-    game = {k: getattr(exp.game, k) for k in (*LLP_FIELDS, "robot")}
+    LLP was trained with (``certification``: the test set's record), as ``name=recorded``;
+    the go path itself is not compared (it says how the LLP is obtained, not how it was made)."""
+    prefixes = {"llp_settings": "learner.llp", "game": "game"}
     differs = []
-    for prefix, ours, theirs in (
-        ("learner.llp", settings, certification.get("llp_settings", {})),
-        ("game", game, certification.get("game", {})),
-    ):
+    for part, ours in llp_provenance(exp).items():
+        theirs = certification.get(part, {})
         for key, value in ours.items():
             recorded = theirs.get(key)
-            if json.loads(json.dumps(value)) != recorded:
-                differs.append(f"{prefix}.{key}={json.dumps(recorded)}")
+            if key != "go" and json.loads(json.dumps(value)) != recorded:
+                differs.append(f"{prefixes[part]}.{key}={json.dumps(recorded)}")
     return differs
 
 
