@@ -1,12 +1,12 @@
 """Whether this machine's contact-room go LLP is the one test set v2 records, and what the
 suite's short training gives over the recorded one.
 
-Why: the LLP's 2000 training episodes of contacts amplify the physics' last-bit changes (a new
-MuJoCo version gave other weights), so docs/room_contact.md quotes, per machine and version:
+Why: the LLP's 2000 training episodes of contacts amplify last-bit differences (another
+machine gave other weights), so docs/room_contact.md quotes, per machine and MuJoCo version:
 the trained table's digest and its distance from the recorded one, and the short training of
 ``tests/test_room_contact_learning.py`` (100 episodes, seed 0, recorded LLP) against all-go.
 
-    python benchmarks/contact_llp.py [--json FILE]
+    HOME=$(mktemp -d) python benchmarks/contact_llp.py [--json FILE]   # no cached LLP read
 """
 
 from __future__ import annotations

@@ -264,10 +264,9 @@ def segment_reaches(x0: np.ndarray, x1: np.ndarray, goal: np.ndarray, radius: fl
 
 def llp_key(settings: LLPConfig, goal: Sequence[float], context: Mapping[str, Any]) -> str:
     """Cache key: a hash of the LLP settings (but the cache folder), goal, game context and
-    MuJoCo version. The version is in it because an LLP's training amplifies the physics'
-    last-bit changes: the contact room's go LLP trained with mujoco 4.2.0 differs from the
-    4.1.0 one in 12 of 36 weights, by up to 0.10, and a cached LLP of another version had hidden
-    that (docs/room_contact.md)."""
+    MuJoCo version. The version is in it because an LLP's training amplifies last-bit
+    differences (the contact room's go LLP differs in 12 of 36 weights, by up to 0.10, between
+    two machines: docs/room_contact.md), and MuJoCo promises no bit-identity across versions."""
     data = {k: v for k, v in asdict(settings).items() if k != "cache"}
     payload = {
         "format": LLP_FORMAT,

@@ -10,11 +10,11 @@ by the five wheeled robots, over a "go" LLP.
 - **LLP "go"**, chosen by ``learner.llp.go``:
 
   - ``"recorded"`` (the shipped configs): the learned go LLP below as test set v2 records it,
-    the weights the set was certified on, the same everywhere. Training it again can give
-    other weights (with mujoco 4.2.0 instead of the 4.1.0 it was trained with, 12 of its 36
-    weights differ by up to 0.10; 4.1.0 gives them bit for bit on the same machine: 2000
-    episodes of contacts amplify the physics' last-bit changes), and a set is certified for
-    one LLP, so the benchmark ships the LLP with it.
+    the weights the set was certified on, the same everywhere. Training it again on another
+    machine can give other weights (on a 2-core AMD EPYC VM without AVX-512, 12 of its 36
+    weights differ by up to 0.10, with mujoco 4.2.0 and 4.1.0 alike: 2000 episodes of
+    contacts amplify last-bit differences of the machine's arithmetic), and a set is
+    certified for one LLP, so the benchmark ships the LLP with it.
     :func:`recorded_llps` refuses LLP settings or physics other than those it was trained in.
   - ``"learned"``: the room's FACL go LLP (input (x, y), output a
     heading), trained here with :func:`training.learners.hierarchical.train_llp` on one wheeled
@@ -109,7 +109,7 @@ class ContactLLPConfig(LLPConfig):
         "scripted",
         "the go low-level policy: the FACL LLP learned on the wheeled robot in this scene, as"
         " the test set records it (recorded: the one it was certified on, the same everywhere)"
-        " or trained here (learned: the weights can change with the MuJoCo version), or the game's"
+        " or trained here (learned: the weights can differ between machines), or the game's"
         " door-line path (scripted: test set v1's and older runs')",
         choices=GO_PATHS,
     )
