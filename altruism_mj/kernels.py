@@ -41,6 +41,22 @@ def kernel(function: F) -> F:
     numba is imported here, not with this module, so that code which never runs a kernel does
     not pay for its import (about 0.3 s); a kernel module is itself imported on first use.
     """
+    return _njit(function, JIT)
+
+
+def inlined_kernel(function: F) -> F:
+    """:func:`kernel`, inlined into its callers at numba's level (``inline="always"``).
+
+    For the small helpers a kernel calls for every row (a weighted sum, a clip): called as a
+    separate compiled function, each call passes its arrays as structs and indexes them
+    through their strides, which at the hallway's 16 fired rules costs about twice the
+    arithmetic; inlined, the caller's loop indexes them directly. Compiling the callers
+    takes a little longer; the cache keeps that to the first run.
+    """
+    return _njit(function, {**JIT, "inline": "always"})
+
+
+def _njit(function: F, options: dict[str, Any]) -> F:
     import numba
 
     config: Any = numba.config
@@ -49,7 +65,7 @@ def kernel(function: F) -> F:
     # would write __pycache__ files next to the source, inside the repository
     if not config.CACHE_DIR:
         config.CACHE_DIR = str(cache_dir())
-    compiled: F = numba.njit(**JIT)(function)
+    compiled: F = numba.njit(**options)(function)
     return compiled
 
 

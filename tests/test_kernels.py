@@ -57,12 +57,25 @@ def test_the_cache_lives_outside_the_repository():
     assert "altruism_mj" not in str(folder) and "training" not in folder.parts
 
 
-@pytest.mark.parametrize("n", [1, 3, 7, 8, 9, 16, 31, 64, 127, 128, 129, 250, 256, 1000, 4099])
-def test_pairwise_sum_is_numpys(n):
+@pytest.mark.parametrize("n", [1, 3, 7, 8, 9, 16, 31, 64, 127, 128, 129, 250, 256, 512, 1000, 2048])
+def test_weighted_sums_are_numpys(n):
+    """The products summed where they are formed, without an array of them, and numpy's
+    halving of a long sum level by level: ``np.add.reduce`` of the products, bit for bit."""
     rng = np.random.default_rng(n)
-    a = rng.standard_normal(n) * np.exp(rng.standard_normal(n) * 6)
-    assert same(kernels.pairwise_sum(a, 0, n), np.add.reduce(a))
-    assert same(kernels.pairwise_sum(np.r_[0.5, a], 1, n), np.add.reduce(a))
+    table = rng.standard_normal(5000) * np.exp(rng.standard_normal(5000) * 6)
+    flat = rng.integers(0, 5000, (3, n))
+    strength = rng.random((3, n))
+    out = np.empty(3)
+    kernels.read(table, flat, strength, 0.0, 0.0, False, out)
+    assert same(out, np.add.reduce(table[flat] * strength, axis=1))
+
+
+def test_a_grid_firing_more_than_the_kernels_add_is_refused():
+    grid = FuzzyGrid([(0.0, 1.0)] * 12, 2)  # 4096 fired rules
+    with pytest.raises(ValueError, match=r"at most 2048 fired rules.*use kernels=.numpy."):
+        FACL(grid, 1, gamma=0.9, sigma=0.1, alpha=0.1, beta=0.1, output_limits=(-1, 1),
+             kernels="numba")  # fmt: skip
+    FACL(grid, 1, gamma=0.9, sigma=0.1, alpha=0.1, beta=0.1, output_limits=(-1, 1))
 
 
 @pytest.mark.parametrize(("ranges", "mfs"), GRIDS)

@@ -67,6 +67,12 @@ class FACL:
         if kernels == "numba":  # imported on first use: numba's import costs about 0.3 s
             from training.learners import kernels as compiled
 
+            if grid.n_fired > compiled.MAX_FIRED:
+                raise ValueError(
+                    f"kernels='numba' adds at most {compiled.MAX_FIRED} fired rules (a grid of "
+                    f"11 inputs); this grid of {grid.n_inputs} fires {grid.n_fired}: use "
+                    "kernels='numpy'"
+                )
             self._kernels = compiled
         self.clip_exploration = clip_exploration
         self.n_learners = n_learners
@@ -79,6 +85,7 @@ class FACL:
         # array to either is allowed, and then act() and learn() use the plain path
         self._tables = np.zeros((2, n_learners, grid.n_rules))
         self._views = (self._tables[0], self._tables[1])
+        self._flat_tables = self._tables.reshape(2, -1)  # the kernels' (2, n_learners * n_rules)
         self.actor, self.critic = self._views
         self._row_offset = (np.arange(n_learners) * grid.n_rules)[:, None]
         self._table_offset = np.array([0, n_learners * grid.n_rules])[:, None, None]
@@ -134,7 +141,7 @@ class FACL:
         value, taken, exploration = np.empty((3, len(flat)))
         lo, hi = self.output_limits
         self._kernels.act_explore(
-            self._tables.reshape(2, -1),
+            self._flat_tables,
             flat,
             strength,
             sigma,
@@ -181,7 +188,7 @@ class FACL:
             *self.grid.kernel_args,
             self._learners,
             self.grid.n_rules,
-            self._tables.reshape(2, -1),
+            self._flat_tables,
             flat,
             strength,
             value,
@@ -233,7 +240,7 @@ class FACL:
             *self.grid.kernel_args,
             rows,
             self.grid.n_rules,
-            self._tables.reshape(2, -1),
+            self._flat_tables,
             self.sigma,
             standard_normal,
             float(lo),
@@ -300,7 +307,7 @@ class FACL:
             return self.actor_output(flat, strength), self.value(flat, strength), None
         # take, not [:, flat]: that result is not C-ordered, and the sums below must run over
         # contiguous rows to add in the same order as actor_output and value do
-        weights = self._tables.reshape(2, -1).take(flat, axis=1)
+        weights = self._flat_tables.take(flat, axis=1)
         u_and_v = np.add.reduce(weights * strength, axis=-1)
         return self.clip(u_and_v[0]), u_and_v[1], weights
 
@@ -324,7 +331,7 @@ class FACL:
         if self._compiled():
             delta = np.empty(self.n_learners)
             self._kernels.learn(
-                self._tables.reshape(2, -1),
+                self._flat_tables,
                 flat,
                 strength,
                 value,

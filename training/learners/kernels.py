@@ -10,9 +10,10 @@ Bit-identity with the numpy reference (:mod:`training.learners.fuzzy`, :mod:`.fa
 
 - every elementwise expression is evaluated in the numpy path's order (``a + b * c - d`` as
   ``(a + b * c) - d``, ``beta * delta * e`` as ``(beta * delta) * e``);
-- a sum over the fired rules is :func:`pairwise_sum`, numpy's own pairwise summation of a
-  contiguous row (eight accumulators below 128 elements, the identity 0.0 added first), which
-  is what ``np.add.reduce(..., axis=-1)`` does on the C-ordered rows the numpy path builds;
+- a sum over the fired rules is numpy's own pairwise summation of a contiguous row (eight
+  accumulators in blocks of up to 128 elements, a longer row halved, the identity 0.0 added
+  first), which is what ``np.add.reduce(..., axis=-1)`` does on the C-ordered rows the numpy
+  path builds (:func:`_weighted_sum`);
 - the firing product runs over the inputs in input order, as ``np.multiply.reduce`` does;
 - updates into a shared learner (:class:`~training.learners.hierarchical.SlotFACL`) are applied
   slot after slot, rule after rule, as ``np.add.at`` applies them.
@@ -33,92 +34,110 @@ import time
 
 import numpy as np
 
-from altruism_mj.kernels import kernel
+from altruism_mj.kernels import inlined_kernel, kernel
+
+#: the most fired rules a compiled weighted sum adds (2^11: a grid of 11 inputs, far more
+#: rules than fit in memory at five membership functions an input)
+MAX_FIRED = 2048
 
 
-@kernel
-def _pairwise_block(a: np.ndarray, start: int, n: int) -> float:
-    """numpy's ``pairwise_sum`` of the contiguous ``a[start:start + n]`` for n <= 128."""
+@inlined_kernel
+def _weighted_sum(table: np.ndarray, flat: np.ndarray, strength: np.ndarray, row: int) -> float:
+    """``np.add.reduce(table[flat[row]] * strength[row])``: the fired rules' weighted sum.
+
+    numpy's pairwise summation of the products, each product formed
+    where the summation reads it: the same additions in the same order without an array of
+    the products. Why: allocating that array for every row cost more than the arithmetic at
+    the hallway's 16 fired rules, and an allocation anywhere in this inlined helper, even in a
+    branch never taken, keeps numba from pruning the reference counts of the row views.
+    """
+    n = flat.shape[1]
+    if n > 128:
+        return 0.0 + _sum_upto_2048(table, flat[row], strength[row], 0, n)
+    fr, sr = flat[row], strength[row]  # 1-d views: indexed without the row's stride
+    return 0.0 + _product_block(table, fr, sr, 0, n)  # add.reduce's identity, 0.0, first
+
+
+@inlined_kernel
+def _product_block(table: np.ndarray, fr: np.ndarray, sr: np.ndarray, start: int, n: int) -> float:
+    """numpy's pairwise sum of a block of at most 128 products ``table[fr[c]] * sr[c]``, c in
+    [start, start + n): below 8 one after the other, else eight accumulators over the multiples
+    of 8 then the rest."""
     if n < 8:
         res = 0.0
-        for i in range(start, start + n):
-            res += a[i]
+        for c in range(start, start + n):
+            res += table[fr[c]] * sr[c]
         return res
-    if n > 128:
-        raise ValueError("a block of a pairwise sum has at most 128 elements")
-    r0, r1, r2, r3 = a[start], a[start + 1], a[start + 2], a[start + 3]
-    r4, r5, r6, r7 = a[start + 4], a[start + 5], a[start + 6], a[start + 7]
-    i = 8
-    while i < n - (n % 8):
-        k = start + i
-        r0 += a[k]
-        r1 += a[k + 1]
-        r2 += a[k + 2]
-        r3 += a[k + 3]
-        r4 += a[k + 4]
-        r5 += a[k + 5]
-        r6 += a[k + 6]
-        r7 += a[k + 7]
-        i += 8
+    k = start
+    r0, r1 = table[fr[k]] * sr[k], table[fr[k + 1]] * sr[k + 1]
+    r2, r3 = table[fr[k + 2]] * sr[k + 2], table[fr[k + 3]] * sr[k + 3]
+    r4, r5 = table[fr[k + 4]] * sr[k + 4], table[fr[k + 5]] * sr[k + 5]
+    r6, r7 = table[fr[k + 6]] * sr[k + 6], table[fr[k + 7]] * sr[k + 7]
+    k, whole = start + 8, start + n - (n % 8)
+    while k < whole:
+        r0 += table[fr[k]] * sr[k]
+        r1 += table[fr[k + 1]] * sr[k + 1]
+        r2 += table[fr[k + 2]] * sr[k + 2]
+        r3 += table[fr[k + 3]] * sr[k + 3]
+        r4 += table[fr[k + 4]] * sr[k + 4]
+        r5 += table[fr[k + 5]] * sr[k + 5]
+        r6 += table[fr[k + 6]] * sr[k + 6]
+        r7 += table[fr[k + 7]] * sr[k + 7]
+        k += 8
     res = ((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7))
-    while i < n:
-        res += a[start + i]
-        i += 1
+    while k < start + n:
+        res += table[fr[k]] * sr[k]
+        k += 1
     return res
 
 
-@kernel
-def pairwise_sum(a: np.ndarray, start: int, n: int) -> float:
-    """numpy's pairwise sum of the contiguous ``a[start:start + n]``.
+# numpy's halving of a sum of more than 128 elements (the first half a multiple of 8, left sum
+# plus right sum), one function a level, each named by the most products it adds when that
+# is a power of two: numba cannot cache a recursive function, and a stack array would be an
+# allocation (see _weighted_sum)
 
-    numpy halves a sum of more than 128 elements recursively (the first half a multiple of 8)
-    and adds the halves' sums; numba cannot cache a recursive function, so the halving runs on
-    an explicit stack, in the same order (left sum + right sum).
-    """
+
+@kernel
+def _sum_upto_128(table: np.ndarray, fr: np.ndarray, sr: np.ndarray, start: int, n: int) -> float:
     if n <= 128:
-        return _pairwise_block(a, start, n)
-    depth = 128  # far more than the halvings of any array that fits in memory
-    task_start = np.empty(depth, dtype=np.int64)
-    task_n = np.empty(depth, dtype=np.int64)
-    task_stage = np.zeros(depth, dtype=np.int64)  # 0: new, 1: left pushed, 2: both pushed
-    sums = np.empty(depth)
-    task_start[0], task_n[0], top, n_sums = start, n, 1, 0
-    while top:
-        s, m, stage = task_start[top - 1], task_n[top - 1], task_stage[top - 1]
-        if m <= 128:
-            sums[n_sums] = _pairwise_block(a, s, m)
-            n_sums += 1
-            top -= 1
-            continue
-        half = m // 2
-        half -= half % 8
-        if stage == 2:  # both halves summed: replace them by their sum
-            n_sums -= 1
-            sums[n_sums - 1] = sums[n_sums - 1] + sums[n_sums]
-            top -= 1
-            continue
-        task_stage[top - 1] = stage + 1
-        task_start[top], task_n[top], task_stage[top] = (
-            (s, half, 0)
-            if stage == 0
-            else (
-                s + half,
-                m - half,
-                0,
-            )
-        )
-        top += 1
-    return sums[0]
+        return _product_block(table, fr, sr, start, n)
+    raise ValueError("a compiled weighted sum adds at most MAX_FIRED (2048) rules")
 
 
 @kernel
-def _weighted_sum(table: np.ndarray, flat: np.ndarray, strength: np.ndarray, row: int) -> float:
-    """``np.add.reduce(table[flat[row]] * strength[row])``: the fired rules' weighted sum."""
-    n = flat.shape[1]
-    products = np.empty(n)
-    for c in range(n):
-        products[c] = table[flat[row, c]] * strength[row, c]
-    return 0.0 + pairwise_sum(products, 0, n)  # add.reduce starts from its identity, 0.0
+def _sum_upto_256(table: np.ndarray, fr: np.ndarray, sr: np.ndarray, start: int, n: int) -> float:
+    if n <= 128:
+        return _product_block(table, fr, sr, start, n)
+    half = n // 2 - (n // 2) % 8
+    left = _sum_upto_128(table, fr, sr, start, half)
+    return left + _sum_upto_128(table, fr, sr, start + half, n - half)
+
+
+@kernel
+def _sum_upto_512(table: np.ndarray, fr: np.ndarray, sr: np.ndarray, start: int, n: int) -> float:
+    if n <= 128:
+        return _product_block(table, fr, sr, start, n)
+    half = n // 2 - (n // 2) % 8
+    left = _sum_upto_256(table, fr, sr, start, half)
+    return left + _sum_upto_256(table, fr, sr, start + half, n - half)
+
+
+@kernel
+def _sum_upto_1024(table: np.ndarray, fr: np.ndarray, sr: np.ndarray, start: int, n: int) -> float:
+    if n <= 128:
+        return _product_block(table, fr, sr, start, n)
+    half = n // 2 - (n // 2) % 8
+    left = _sum_upto_512(table, fr, sr, start, half)
+    return left + _sum_upto_512(table, fr, sr, start + half, n - half)
+
+
+@kernel
+def _sum_upto_2048(table: np.ndarray, fr: np.ndarray, sr: np.ndarray, start: int, n: int) -> float:
+    if n <= 128:
+        return _product_block(table, fr, sr, start, n)
+    half = n // 2 - (n // 2) % 8
+    left = _sum_upto_1024(table, fr, sr, start, half)
+    return left + _sum_upto_1024(table, fr, sr, start + half, n - half)
 
 
 @kernel
@@ -142,11 +161,12 @@ def fire(
     """
     rows, n = x.shape
     n_fired = corner.shape[0]
-    upper = np.empty(n)
     for r in range(rows):
+        xr, out, fired = x[r], strength[r], index[r]  # 1-d views
         base = row_offset[r] * row_scale
+        half = 1  # the corners of inputs 0..i-1 are out[:half]
         for i in range(n):
-            t = x[r, i]
+            t = xr[i]
             if t < lo[i]:  # np.maximum then np.minimum: NaN passes, ties keep t
                 t = lo[i]
             if t > hi[i]:
@@ -154,14 +174,21 @@ def fire(
             t = (t - lo[i]) * scale[i]
             # NaN: rule 0 with NaN strengths (see the module docstring)
             k = 0 if t != t else min(np.int64(t), top[i])
-            upper[i] = t - k
+            u = t - k
             base += k * strides[i]
+            # corner c's strength is the product over the inputs in input order, input i's
+            # factor u where bit i of c is set and 1 - u where not: doubling the corners
+            # input by input forms each product in that order, without a branch per factor
+            if i == 0:
+                out[0], out[1] = 1.0 - u, u
+            else:
+                for c in range(half):
+                    f = out[c]
+                    out[c + half] = f * u
+                    out[c] = f * (1.0 - u)
+            half *= 2
         for c in range(n_fired):
-            index[r, c] = base + corner[c]
-            s = upper[0] if c & 1 else 1.0 - upper[0]
-            for i in range(1, n):
-                s *= upper[i] if (c >> i) & 1 else 1.0 - upper[i]
-            strength[r, c] = s
+            fired[c] = base + corner[c]
 
 
 @kernel
@@ -182,7 +209,7 @@ def read(
         out[r] = u
 
 
-@kernel
+@inlined_kernel
 def _clip(u: float, lo: float, hi: float) -> float:
     """``np.minimum(np.maximum(u, lo), hi)`` (NaN passes)."""
     if u < lo:
@@ -265,10 +292,11 @@ def learn(
         delta[r] = d
         step_actor = beta * d * exploration[r]
         step_critic = alpha * d
-        for c in range(flat.shape[1]):
-            i = flat[r, c]
-            actor[i] = actor[i] + step_actor * strength[r, c]
-            critic[i] = critic[i] + step_critic * strength[r, c]
+        fired, sr = flat[r], strength[r]  # 1-d views
+        for c in range(fired.shape[0]):
+            i = fired[c]
+            actor[i] = actor[i] + step_actor * sr[c]
+            critic[i] = critic[i] + step_critic * sr[c]
 
 
 @kernel
