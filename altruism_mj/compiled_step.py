@@ -50,6 +50,12 @@ class CompiledControl(Protocol):
         in :attr:`control`; ``action`` is (n_envs * agents,). Returns how many games ended."""
         ...
 
+    def reset(self, ids: np.ndarray, starts: np.ndarray, /) -> None:
+        """The core's reset, which also brings the rows ``ids`` of :attr:`control`'s
+        observations to the new starts: a trainer reads a restarted game's first inputs
+        there."""
+        ...
+
 
 @runtime_checkable
 class CompiledGameStep(Protocol):

@@ -124,8 +124,10 @@ def test_hallway_advance_is_step_and_observations(n):
         assert ended == len(done)
         ended_total += ended
         again = rng.uniform(11.0, 14.9, (len(done), 2))
-        for env in (compiled, reference):
+        for env in (compiled, reference):  # and the restarted races' observations in control
             env.reset(done, again)
+            assert same(env.control.observations[done], env.observations()[done])
+        assert same(compiled.control.observations, compiled.observations())
     assert ended_total > 0
 
 

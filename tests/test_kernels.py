@@ -91,6 +91,14 @@ def test_fire_is_the_numpy_firing(ranges, mfs):
     assert same(index, ref_index) and same(strength, ref_strength)
 
 
+def test_fire_refuses_rows_narrower_than_the_corners():
+    grid = FuzzyGrid([(0.0, 1.0), (0.0, 1.0)], 3)
+    x, rows = np.full((1, 2), 0.5), np.zeros(1, dtype=np.int64)
+    index, strength = np.empty((1, 3), dtype=np.int64), np.empty((1, 3))
+    with pytest.raises(ValueError, match="2\\^n corners"):
+        kernels.fire(x, *grid.kernel_args, rows, 0, index, strength)
+
+
 def test_a_nan_input_fires_rule_zero_with_nan_strengths():
     grid = FuzzyGrid([(0.0, 1.0), (0.0, 1.0)], 3)
     index = np.empty((1, 4), dtype=np.int64)

@@ -224,11 +224,12 @@ class FACL:
         exploration: np.ndarray,
         taken: np.ndarray,
     ) -> None:
-        """Learners ``rows`` start a new game at inputs ``x`` (len(rows), n_inputs): their rows
-        of the :meth:`learn_act` arrays become those of the new state, as :meth:`fire_value`
-        then :meth:`act_explore` with their noise (``standard_normal``: every learner's) give."""
+        """Learners ``rows`` start a new game at their rows of ``x`` (every learner's inputs,
+        n_learners x n_inputs): their rows of the :meth:`learn_act` arrays become those of the
+        new state, as :meth:`fire_value` then :meth:`act_explore` with their noise
+        (``standard_normal``: every learner's) give."""
         if not self._compiled():
-            index, rows_strength = self.grid.fire(x)
+            index, rows_strength = self.grid.fire(x[rows])
             flat[rows] = index + rows[:, None] * self.grid.n_rules
             strength[rows] = rows_strength
             again = self.act_explore(flat[rows], strength[rows], standard_normal[rows], rows)

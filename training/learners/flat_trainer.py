@@ -213,6 +213,7 @@ def train_flat(
         for r, rng in enumerate(streams):  # once per NOISE_BLOCK steps, not per step
             noise[:, agents * r : agents * (r + 1)] = rng.standard_normal((NOISE_BLOCK, agents))
 
+    game_steps = env.steps  # each game's control steps so far, updated in place
     if learner.kernels == "numba" and shape_action is None and isinstance(env, CompiledControl):
         # The compiled control step: the core's advance() (actions in, rules and observations
         # out) and the learner's learn_act() (fire, learn, act on the next state), one call
@@ -227,6 +228,10 @@ def train_flat(
         check_finite(taken, control_step, describe, "action")
         delta = np.empty(runs * agents)
         finished_now = None
+        from training.learners.episodes import end_episodes  # numba's import: on first use
+
+        restart_buffer = np.empty(runs, dtype=np.int64)
+        rows_of_run = learner_rows(all_runs).reshape(runs, agents)
         while n_active:
             if finished is not None:  # learns from this step: its run trains, not finished
                 learning = (~finished(env) & active[:, None]).reshape(-1)
@@ -257,13 +262,32 @@ def train_flat(
                 check_finite(delta, control_step, describe, "TD error")
                 check_finite(taken, control_step + 1, describe, "action")
             control_step += 1
-            if n_ended:
-                done = control.terminated | control.truncated
-                restart = end_games(np.flatnonzero(done), control.success)
-                if len(restart):  # their next action is of their first state
-                    rows = learner_rows(restart)
-                    x_rows = observe(env)[rows]
-                    facl.restart(x_rows, rows, drawn, flat, strength, value, exploration, taken)
+            if n_ended:  # end_games in one compiled call, the same bookkeeping
+                ended, n_restart, runs_done = end_episodes(
+                    control.terminated,
+                    control.truncated,
+                    control.success,
+                    game_steps,
+                    episodes,
+                    episode,
+                    success,
+                    episode_steps,
+                    active,
+                    restart_buffer,
+                )
+                if progress is not None:
+                    progress(ended)
+                if runs_done:  # some runs are done: mask them from now on
+                    n_active = int(active.sum())
+                    ids = all_runs[active]
+                    if finished is None:
+                        learning = np.repeat(active, agents)
+                if n_restart:  # their next action is of their first state
+                    restart = restart_buffer[:n_restart]
+                    env.reset(restart, starts[restart, episode[restart]])
+                    rows = rows_of_run[restart].reshape(-1)
+                    x_all = inputs if own_inputs else observe(env)  # reset() refreshed inputs
+                    facl.restart(x_all, rows, drawn, flat, strength, value, exploration, taken)
                     check_finite(taken, control_step, describe, "action")
         return _trained(facl, genes, success, episode_steps, env_steps, start_time, substeps)
 

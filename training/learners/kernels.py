@@ -161,6 +161,8 @@ def fire(
     """
     rows, n = x.shape
     n_fired = corner.shape[0]
+    if n_fired != 1 << n or strength.shape[1] < n_fired or index.shape[1] < n_fired:
+        raise ValueError("fire: n inputs fire 2^n corners into rows of at least 2^n")
     for r in range(rows):
         xr, out, fired = x[r], strength[r], index[r]  # 1-d views
         base = row_offset[r] * row_scale
@@ -410,13 +412,14 @@ def restart(
     exploration: np.ndarray,
     taken: np.ndarray,
 ) -> None:
-    """Learners ``rows`` start a new game at inputs ``x`` (len(rows), n): :func:`fire` and
-    :func:`act_explore` of those rows, written into their rows of ``flat``, ``strength``,
-    ``value``, ``exploration`` and ``taken`` (``sigma`` and ``noise``: every learner's)."""
+    """Learners ``rows`` start a new game at their rows of ``x`` (every learner's inputs):
+    :func:`fire` and :func:`act_explore` of those rows, written into their rows of ``flat``,
+    ``strength``, ``value``, ``exploration`` and ``taken`` (``sigma`` and ``noise``: every
+    learner's)."""
     k, n_fired = len(rows), corner.shape[0]
     index = np.empty((k, n_fired), dtype=np.int64)
     s = np.empty((k, n_fired))
-    fire(x, lo, hi, scale, top, strides, corner, rows, n_rules, index, s)
+    fire(x[rows], lo, hi, scale, top, strides, corner, rows, n_rules, index, s)
     v, t, e = np.empty(k), np.empty(k), np.empty(k)
     act_explore(tables, index, s, sigma[rows], noise[rows], out_lo, out_hi, clip_exploration,
                 v, t, e)  # fmt: skip
@@ -636,21 +639,23 @@ def compile_all() -> float:
     """Compile (or load from the disk cache) every kernel for its float64/int64 signature by
     calling it once on tiny inputs; returns the seconds it took. The bench reports it."""
     start = time.perf_counter()
-    f, i = np.zeros(1), np.zeros(1, dtype=np.int64)
-    f2, i2 = np.zeros((1, 1)), np.zeros((1, 1), dtype=np.int64)
+    # one learner of one input: two fired corners, every index 0
+    f, i, c = np.zeros(1), np.zeros(1, dtype=np.int64), np.zeros(2, dtype=np.int64)
+    f2, i2 = np.zeros((1, 2)), np.zeros((1, 2), dtype=np.int64)
+    x = np.zeros((1, 1))
     b = np.zeros(1, dtype=np.bool_)
     tables = np.zeros((2, 1))
-    fire(f2, f, f, f, i, i, i, i, 0, i2, f2)
+    fire(x, f, f, f, i, i, c, i, 0, i2, f2)
     read(f, i2, f2, 0.0, 0.0, False, f)
     explore(f, f, i, f, 0.0, 0.0, True, f, f)
     act_explore(tables, i2, f2, f, f, 0.0, 0.0, True, f, f, f)
     learn(tables, i2, f2, f, f, f, f, f, 0.0, 0.0, b, False, f)
-    fire_read(f2, f, f, f, i, i, i, i, 0, f, i2, f2, f)
+    fire_read(x, f, f, f, i, i, c, i, 0, f, i2, f2, f)
     slot_update(f, f, i2, f2, f, f, i, f, f, 0.0, 0.0, f)
-    learn_act(f2, f, f, f, i, i, i, i, 0, tables, i2, f2, f, f, f, f, b, 1, b, False, b, False,
+    learn_act(x, f, f, f, i, i, c, i, 0, tables, i2, f2, f, f, f, f, b, 1, b, False, b, False,
               0.0, 0.0, f, f, 0.0, 0.0, True, f, f)  # fmt: skip
-    restart(f2, f, f, f, i, i, i, i, 0, tables, f, f, 0.0, 0.0, True, i2, f2, f, f, f)
-    heading(f2, f, f, f, i, i, i, i, 0, f, f, 0.0, f)
-    decide(f2, b, f, f, f, f, i, i, i, i, 0, f, f, f, f, 0.0, 0.0, 0.0, 0.0, True, i, False,
+    restart(x, f, f, f, i, i, c, i, 0, tables, f, f, 0.0, 0.0, True, i2, f2, f, f, f)
+    heading(x, f, f, f, i, i, c, i, 0, f, f, 0.0, f)
+    decide(x, b, f, f, f, f, i, i, c, i, 0, f, f, f, f, 0.0, 0.0, 0.0, 0.0, True, i, False,
            i2, f2, f, b, f, f, f, i)  # fmt: skip
     return time.perf_counter() - start

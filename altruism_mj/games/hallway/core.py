@@ -153,6 +153,27 @@ class HallwayBatch(SliderLockstep):
         self.control = ControlResult(self._terms[0], terminated, truncated, together, self._obs)
         self._ctrl_columns = self.sim.state_columns("ctrl", self._u_ids)
 
+    def reset(self, ids: np.ndarray, starts: np.ndarray) -> None:
+        """:meth:`SliderLockstep.reset`, and the reset races' rows of
+        :attr:`control`'s observations brought to their starts (the
+        :class:`~altruism_mj.compiled_step.CompiledControl` seam): one compiled call with
+        ``kernels = "numba"``."""
+        if self.kernels != "numba":
+            super().reset(ids, starts)
+            ids = np.asarray(ids, dtype=np.int64)
+            self._obs[ids] = self.observations()[ids]
+            return
+        _rules().restart_races(
+            self.sim.state,
+            self._reset_row,
+            np.asarray(ids, dtype=np.int64),
+            self._x_state_columns,
+            np.asarray(starts, dtype=np.float64).reshape(-1, 2),
+            self.steps,
+            self._obs_columns,
+            self._obs,
+        )
+
     def advance(self, force: np.ndarray, ids: np.ndarray | None = None) -> int:
         """:meth:`step` and :meth:`observations` in three compiled calls and numpy's exp (the
         :class:`~altruism_mj.compiled_step.CompiledControl` seam); results in :attr:`control`.

@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from altruism_mj.kernels import kernel
+from altruism_mj.kernels import inlined_kernel, kernel
 
 
 @kernel
@@ -118,11 +118,41 @@ def rules(
     for e in range(n):
         if flags[0, e] or flags[1, e]:
             ended += 1
-        for a in range(2):
-            for k in range(4):
-                obs[e, a, k] = state[e, obs_columns[a, k]]
-            obs[e, a, 2] = obs[e, a, 2] - obs[e, a, 0]
+        _observe(state, obs_columns, e, obs)
     return ended
+
+
+@inlined_kernel
+def _observe(state: np.ndarray, obs_columns: np.ndarray, e: int, obs: np.ndarray) -> None:
+    """Race ``e``'s observations (2, 4) from its state row, as
+    :meth:`~altruism_mj.games.lockstep.SliderLockstep.observations`."""
+    for a in range(2):
+        for k in range(4):
+            obs[e, a, k] = state[e, obs_columns[a, k]]
+        obs[e, a, 2] = obs[e, a, 2] - obs[e, a, 0]
+
+
+@kernel
+def restart_races(
+    state: np.ndarray,
+    reset_row: np.ndarray,
+    ids: np.ndarray,
+    x_columns: np.ndarray,
+    starts: np.ndarray,
+    steps: np.ndarray,
+    obs_columns: np.ndarray,
+    obs: np.ndarray,
+) -> None:
+    """:meth:`~altruism_mj.games.lockstep.SliderLockstep.reset` of races ``ids`` at ``starts``
+    (len(ids), 2): the model-default state row, the two x, no steps; and their observations
+    into ``obs``."""
+    for j in range(ids.shape[0]):
+        e = ids[j]
+        state[e, :] = reset_row
+        for a in range(2):
+            state[e, x_columns[a]] = starts[j, a]
+        steps[e] = 0
+        _observe(state, obs_columns, e, obs)
 
 
 @kernel
@@ -160,3 +190,5 @@ def compile_all() -> None:
           np.zeros((7, 1, 2)), flags, state, obs_columns, obs)  # fmt: skip
     apply_action(state, columns, columns, f, x)
     read_positions(state, columns, 1.0, x, f)
+    restart_races(state, state[0], np.zeros(1, np.int64), columns, x, np.zeros(1, np.int64),
+                  obs_columns, obs)  # fmt: skip

@@ -1,0 +1,65 @@
+"""The share of one batch training's wall time spent in MuJoCo's step, measured in-process.
+
+Why: on a shared host the training rate of one commit moves by a third from run to run (the
+same code read 247 k and 354 k steps per CPU second in one hour), far more than a change to the
+trainer's own work. Both the physics and the rest slow down together, so their ratio holds
+still: this times every ``BatchedSim.step`` call inside a real training and prints the share of
+the wall time it took, and the seconds spent outside it (the trainer: learner, rules,
+bookkeeping). Compare commits by running it alternately from each one's tree:
+
+    PYTHONPATH=../old python benchmarks/physics_share.py hallway 16 400
+
+The kernels' first calls and a short warm-up training run before the timed one, as the bench's
+workers do; one MuJoCo thread.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from dataclasses import replace
+
+import numpy as np
+
+from altruism_mj import physics
+from training.bench.game import bench_game, read_experiment
+from training.bench.workers import prepare
+from training.games import get_game
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("game")
+    parser.add_argument("batch", type=int, help="runs in the batch")
+    parser.add_argument("episodes", type=int, help="episodes per run")
+    args = parser.parse_args()
+    exp, _ = read_experiment(bench_game(args.game), "quick")
+    exp = replace(exp, train=replace(exp.train, episodes=args.episodes, threads=1))
+    learning = get_game(args.game)
+    prepare(learning, exp)
+    genes = [{g: float(getattr(exp.hyper, g)) for g in learning.genes}] * args.batch
+    # a few episodes of two runs: every kernel of the loop (restarts, masked runs) called once
+    warm = replace(exp, train=replace(exp.train, episodes=3))
+    learning.train(warm, genes[:2], np.random.SeedSequence(5).spawn(2))
+
+    inside = [0.0]
+    step = physics.BatchedSim.step
+
+    def timed_step(sim: physics.BatchedSim, ids: np.ndarray | None = None) -> None:
+        start = time.perf_counter()
+        step(sim, ids)
+        inside[0] += time.perf_counter() - start
+
+    physics.BatchedSim.step = timed_step  # type: ignore[method-assign]
+    started = time.perf_counter()
+    trained = learning.train(exp, genes, np.random.SeedSequence(1).spawn(args.batch))
+    wall = time.perf_counter() - started
+    physics.BatchedSim.step = step  # type: ignore[method-assign]
+    print(
+        f"{args.game} batch {args.batch}: physics share {inside[0] / wall:.3f}, outside "
+        f"{wall - inside[0]:.2f} s of {wall:.2f} s ({trained.env_steps / wall / 1e3:.0f} k steps/s)"
+    )
+
+
+if __name__ == "__main__":
+    main()
