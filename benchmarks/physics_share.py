@@ -1,11 +1,12 @@
-"""The share of one batch training's wall time spent in MuJoCo's step, measured in-process.
+"""The share of one batch training's wall time spent in MuJoCo's ``Batch.step``, in-process.
 
 Why: on a shared host the training rate of one commit moves by a third from run to run (the
 same code read 247 k and 354 k steps per CPU second in one hour), far more than a change to the
 trainer's own work. Both the physics and the rest slow down together, so their ratio holds
-still: this times every ``BatchedSim.step`` call inside a real training and prints the share of
-the wall time it took, and the seconds spent outside it (the trainer: learner, rules,
-bookkeeping). Compare commits by running it alternately from each one's tree:
+still: this times every ``mujoco.batch.Batch.step`` call inside a real training (the room's near
+rooms step it directly) and prints the share of the wall time it took, and the seconds spent
+outside it (the trainer: learner, rules, bookkeeping, the wrappers around the physics).
+Compare commits by running it alternately from each one's tree:
 
     PYTHONPATH=../old python benchmarks/physics_share.py hallway 16 400
 
@@ -18,10 +19,11 @@ from __future__ import annotations
 import argparse
 import time
 from dataclasses import replace
+from typing import Any
 
+import mujoco.batch
 import numpy as np
 
-from altruism_mj import physics
 from training.bench.game import bench_game, read_experiment
 from training.bench.workers import prepare
 from training.games import get_game
@@ -43,18 +45,18 @@ def main() -> None:
     learning.train(warm, genes[:2], np.random.SeedSequence(5).spawn(2))
 
     inside = [0.0]
-    step = physics.BatchedSim.step
+    step = mujoco.batch.Batch.step
 
-    def timed_step(sim: physics.BatchedSim, ids: np.ndarray | None = None) -> None:
+    def timed_step(batch: mujoco.batch.Batch, *args: Any, **kwargs: Any) -> None:
         start = time.perf_counter()
-        step(sim, ids)
+        step(batch, *args, **kwargs)
         inside[0] += time.perf_counter() - start
 
-    physics.BatchedSim.step = timed_step  # type: ignore[method-assign]
+    mujoco.batch.Batch.step = timed_step  # type: ignore[method-assign]
     started = time.perf_counter()
     trained = learning.train(exp, genes, np.random.SeedSequence(1).spawn(args.batch))
     wall = time.perf_counter() - started
-    physics.BatchedSim.step = step  # type: ignore[method-assign]
+    mujoco.batch.Batch.step = step  # type: ignore[method-assign]
     print(
         f"{args.game} batch {args.batch}: physics share {inside[0] / wall:.3f}, outside "
         f"{wall - inside[0]:.2f} s of {wall:.2f} s ({trained.env_steps / wall / 1e3:.0f} k steps/s)"
