@@ -98,16 +98,23 @@ def _product_block(table: np.ndarray, fr: np.ndarray, sr: np.ndarray, start: int
 
 
 @kernel
+def _long_block(table: np.ndarray, fr: np.ndarray, sr: np.ndarray, start: int, n: int) -> float:
+    """:func:`_product_block` compiled once for the long sums below, rather than inlined into
+    each of them (which cost seconds of compile time for sums no shipped grid makes)."""
+    return _product_block(table, fr, sr, start, n)
+
+
+@kernel
 def _sum_upto_128(table: np.ndarray, fr: np.ndarray, sr: np.ndarray, start: int, n: int) -> float:
     if n <= 128:
-        return _product_block(table, fr, sr, start, n)
+        return _long_block(table, fr, sr, start, n)
     raise ValueError("a compiled weighted sum adds at most MAX_FIRED (2048) rules")
 
 
 @kernel
 def _sum_upto_256(table: np.ndarray, fr: np.ndarray, sr: np.ndarray, start: int, n: int) -> float:
     if n <= 128:
-        return _product_block(table, fr, sr, start, n)
+        return _long_block(table, fr, sr, start, n)
     half = n // 2 - (n // 2) % 8
     left = _sum_upto_128(table, fr, sr, start, half)
     return left + _sum_upto_128(table, fr, sr, start + half, n - half)
@@ -116,7 +123,7 @@ def _sum_upto_256(table: np.ndarray, fr: np.ndarray, sr: np.ndarray, start: int,
 @kernel
 def _sum_upto_512(table: np.ndarray, fr: np.ndarray, sr: np.ndarray, start: int, n: int) -> float:
     if n <= 128:
-        return _product_block(table, fr, sr, start, n)
+        return _long_block(table, fr, sr, start, n)
     half = n // 2 - (n // 2) % 8
     left = _sum_upto_256(table, fr, sr, start, half)
     return left + _sum_upto_256(table, fr, sr, start + half, n - half)
@@ -125,7 +132,7 @@ def _sum_upto_512(table: np.ndarray, fr: np.ndarray, sr: np.ndarray, start: int,
 @kernel
 def _sum_upto_1024(table: np.ndarray, fr: np.ndarray, sr: np.ndarray, start: int, n: int) -> float:
     if n <= 128:
-        return _product_block(table, fr, sr, start, n)
+        return _long_block(table, fr, sr, start, n)
     half = n // 2 - (n // 2) % 8
     left = _sum_upto_512(table, fr, sr, start, half)
     return left + _sum_upto_512(table, fr, sr, start + half, n - half)
@@ -134,7 +141,7 @@ def _sum_upto_1024(table: np.ndarray, fr: np.ndarray, sr: np.ndarray, start: int
 @kernel
 def _sum_upto_2048(table: np.ndarray, fr: np.ndarray, sr: np.ndarray, start: int, n: int) -> float:
     if n <= 128:
-        return _product_block(table, fr, sr, start, n)
+        return _long_block(table, fr, sr, start, n)
     half = n // 2 - (n // 2) % 8
     left = _sum_upto_1024(table, fr, sr, start, half)
     return left + _sum_upto_1024(table, fr, sr, start + half, n - half)
