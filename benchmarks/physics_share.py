@@ -16,30 +16,17 @@ workers do; one MuJoCo thread.
 
 from __future__ import annotations
 
-import argparse
 import time
 from dataclasses import replace
 from typing import Any
 
 import mujoco.batch
 import numpy as np
-
-from training.bench.game import bench_game, read_experiment
-from training.bench.workers import prepare
-from training.games import get_game
+from training_rate import quick_batch  # this folder is the script's first import path
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("game")
-    parser.add_argument("batch", type=int, help="runs in the batch")
-    parser.add_argument("episodes", type=int, help="episodes per run")
-    args = parser.parse_args()
-    exp, _ = read_experiment(bench_game(args.game), "quick")
-    exp = replace(exp, train=replace(exp.train, episodes=args.episodes, threads=1))
-    learning = get_game(args.game)
-    prepare(learning, exp)
-    genes = [{g: float(getattr(exp.hyper, g)) for g in learning.genes}] * args.batch
+    args, exp, learning, genes = quick_batch(__doc__.splitlines()[0])
     # a few episodes of two runs: every kernel of the loop (restarts, masked runs) called once
     warm = replace(exp, train=replace(exp.train, episodes=3))
     learning.train(warm, genes[:2], np.random.SeedSequence(5).spawn(2))
@@ -47,9 +34,9 @@ def main() -> None:
     inside = [0.0]
     step = mujoco.batch.Batch.step
 
-    def timed_step(batch: mujoco.batch.Batch, *args: Any, **kwargs: Any) -> None:
+    def timed_step(batch: mujoco.batch.Batch, *call: Any, **options: Any) -> None:
         start = time.perf_counter()
-        step(batch, *args, **kwargs)
+        step(batch, *call, **options)
         inside[0] += time.perf_counter() - start
 
     mujoco.batch.Batch.step = timed_step  # type: ignore[method-assign]

@@ -14,16 +14,20 @@ from __future__ import annotations
 import argparse
 import time
 from dataclasses import replace
+from typing import Any
 
 import numpy as np
 
 from training.bench.game import bench_game, read_experiment
 from training.bench.workers import prepare
-from training.games import get_game
+from training.games import GameLearning, get_game
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+def quick_batch(description: str) -> tuple[argparse.Namespace, Any, GameLearning, list]:
+    """GAME BATCH EPISODES from the command line: the quick config with that many episodes on
+    one MuJoCo thread, the game's learning entry (prepared, as the bench's workers do) and
+    the batch's genes. Shared with ``physics_share.py``."""
+    parser = argparse.ArgumentParser(description=description)
     parser.add_argument("game")
     parser.add_argument("batch", type=int, help="runs in the batch")
     parser.add_argument("episodes", type=int, help="episodes per run")
@@ -33,6 +37,11 @@ def main() -> None:
     learning = get_game(args.game)
     prepare(learning, exp)
     genes = [{g: float(getattr(exp.hyper, g)) for g in learning.genes}] * args.batch
+    return args, exp, learning, genes
+
+
+def main() -> None:
+    args, exp, learning, genes = quick_batch(__doc__.splitlines()[0])
     started = time.process_time()
     trained = learning.train(exp, genes, np.random.SeedSequence(1).spawn(args.batch))
     cpu = time.process_time() - started
