@@ -179,9 +179,17 @@ def train_flat(
             f"run {r} (genes {dict(genes[r])}, episode {episode[r]})" for r in runs_hit
         )
 
+    def mask_done_runs() -> None:
+        """Some runs finished their last episode (``active`` says which): step and train only
+        the others from now on."""
+        nonlocal n_active, ids, learning
+        n_active = int(active.sum())
+        ids = all_runs[active]
+        if finished is None:
+            learning = np.repeat(active, agents)
+
     def end_games(ended: np.ndarray, game_success: np.ndarray) -> np.ndarray:
         """Book the games ``ended`` and return those that restart, after the last reset."""
-        nonlocal n_active, ids, learning
         success[ended, episode[ended]] = game_success[ended]
         episode_steps[ended, episode[ended]] = env.steps[ended]
         episode[ended] += 1
@@ -189,11 +197,8 @@ def train_flat(
             progress(len(ended))
         active[:] &= episode < episodes
         restart = ended[episode[ended] < episodes]
-        if len(restart) < len(ended):  # some runs are done: mask them from now on
-            n_active = int(active.sum())
-            ids = all_runs[active]
-            if finished is None:
-                learning = np.repeat(active, agents)
+        if len(restart) < len(ended):
+            mask_done_runs()
         if len(restart):
             env.reset(restart, starts[restart, episode[restart]])
         return restart
@@ -277,11 +282,8 @@ def train_flat(
                 )
                 if progress is not None:
                     progress(ended)
-                if runs_done:  # some runs are done: mask them from now on
-                    n_active = int(active.sum())
-                    ids = all_runs[active]
-                    if finished is None:
-                        learning = np.repeat(active, agents)
+                if runs_done:
+                    mask_done_runs()
                 if n_restart:  # their next action is of their first state
                     restart = restart_buffer[:n_restart]
                     env.reset(restart, starts[restart, episode[restart]])
