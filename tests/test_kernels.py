@@ -57,10 +57,10 @@ def test_the_cache_lives_outside_the_repository():
     assert "altruism_mj" not in str(folder) and "training" not in folder.parts
 
 
-@pytest.mark.parametrize("n", [1, 3, 7, 8, 9, 16, 31, 64, 127, 128, 129, 250, 256, 512, 1000, 2048])
+@pytest.mark.parametrize("n", [1, 3, 7, 8, 9, 16, 31, 64, 127, 128, 256, 512, 1024, 2048])
 def test_weighted_sums_are_numpys(n):
     """The products summed where they are formed, without an array of them, and numpy's
-    halving of a long sum level by level: ``np.add.reduce`` of the products, bit for bit."""
+    halving of a long sum block by block: ``np.add.reduce`` of the products, bit for bit."""
     rng = np.random.default_rng(n)
     table = rng.standard_normal(5000) * np.exp(rng.standard_normal(5000) * 6)
     flat = rng.integers(0, 5000, (3, n))
@@ -68,6 +68,15 @@ def test_weighted_sums_are_numpys(n):
     out = np.empty(3)
     kernels.read(table, flat, strength, 0.0, 0.0, False, out)
     assert same(out, np.add.reduce(table[flat] * strength, axis=1))
+
+
+@pytest.mark.parametrize("n", [129, 250, 1000, 2047, 4096])
+def test_a_long_sum_of_other_than_a_power_of_two_is_refused(n):
+    """Past 128 rules only a grid's 2^n corners are summed (numpy halves those evenly); any
+    other width is a one-line error rather than a sum in another order."""
+    flat, strength = np.zeros((1, n), dtype=np.int64), np.ones((1, n))
+    with pytest.raises(ValueError, match="power of two"):
+        kernels.read(np.ones(1), flat, strength, 0.0, 0.0, False, np.empty(1))
 
 
 def test_a_grid_firing_more_than_the_kernels_add_is_refused():

@@ -86,7 +86,10 @@ def test_every_verb_runs_from_an_installed_wheel(installed):
     _run([cli, "report", "r", "--no-contrast"], work, env)
     assert (work / "r" / "report.md").is_file()
 
-    bench = [cli, "bench", "--seconds", "0.5", "--workers", "1", "--json", "bench.json"]
+    # the compile-time probe (a cold compile of every kernel) is test_bench's; here it would
+    # only repeat it
+    bench = [cli, "bench", "--seconds", "0.5", "--workers", "1", "--no-compile-time"]
+    bench += ["--json", "bench.json"]
     _run(bench, work, env, timeout=600)
     report = json.loads((work / "bench.json").read_text())
     games = ["hallway", "room", "room_contact", "stag_hunt"]

@@ -11,9 +11,9 @@ Bit-identity with the numpy reference (:mod:`training.learners.fuzzy`, :mod:`.fa
 - every elementwise expression is evaluated in the numpy path's order (``a + b * c - d`` as
   ``(a + b * c) - d``, ``beta * delta * e`` as ``(beta * delta) * e``);
 - a sum over the fired rules is numpy's own pairwise summation of a contiguous row (eight
-  accumulators in blocks of up to 128 elements, a longer row halved, the identity 0.0 added
-  first), which is what ``np.add.reduce(..., axis=-1)`` does on the C-ordered rows the numpy
-  path builds (:func:`_weighted_sum`);
+  accumulators in blocks of up to 128 elements, a longer row, a power of two of them, halved;
+  the identity 0.0 added first), which is what ``np.add.reduce(..., axis=-1)`` does on the
+  C-ordered rows the numpy path builds (:func:`_weighted_sum`);
 - the firing product runs over the inputs in input order, as ``np.multiply.reduce`` does;
 - updates into a shared learner (:class:`~training.learners.hierarchical.SlotFACL`) are applied
   slot after slot, rule after rule, as ``np.add.at`` applies them.
@@ -53,7 +53,7 @@ def _weighted_sum(table: np.ndarray, flat: np.ndarray, strength: np.ndarray, row
     """
     n = flat.shape[1]
     if n > 128:
-        return 0.0 + _sum_upto_2048(table, flat[row], strength[row], 0, n)
+        return 0.0 + _long_sum(table, flat[row], strength[row], n)
     fr, sr = flat[row], strength[row]  # 1-d views: indexed without the row's stride
     return 0.0 + _product_block(table, fr, sr, 0, n)  # add.reduce's identity, 0.0, first
 
@@ -91,60 +91,43 @@ def _product_block(table: np.ndarray, fr: np.ndarray, sr: np.ndarray, start: int
     return res
 
 
-# numpy's halving of a sum of more than 128 elements (the first half a multiple of 8, left sum
-# plus right sum), one function a level, each named by the most products it adds when that
-# is a power of two: numba cannot cache a recursive function, and a stack array would be an
-# allocation (see _weighted_sum)
-
-
 @kernel
-def _long_block(table: np.ndarray, fr: np.ndarray, sr: np.ndarray, start: int, n: int) -> float:
-    """:func:`_product_block` compiled once for the long sums below, rather than inlined into
-    each of them (which cost seconds of compile time for sums no shipped grid makes)."""
-    return _product_block(table, fr, sr, start, n)
+def _long_sum(table: np.ndarray, fr: np.ndarray, sr: np.ndarray, n: int) -> float:
+    """numpy's pairwise sum of ``n`` = 128 * 2^j products, 256 <= n <= :data:`MAX_FIRED`.
 
-
-@kernel
-def _sum_upto_128(table: np.ndarray, fr: np.ndarray, sr: np.ndarray, start: int, n: int) -> float:
-    if n <= 128:
-        return _long_block(table, fr, sr, start, n)
-    raise ValueError("a compiled weighted sum adds at most MAX_FIRED (2048) rules")
-
-
-@kernel
-def _sum_upto_256(table: np.ndarray, fr: np.ndarray, sr: np.ndarray, start: int, n: int) -> float:
-    if n <= 128:
-        return _long_block(table, fr, sr, start, n)
-    half = n // 2 - (n // 2) % 8
-    left = _sum_upto_128(table, fr, sr, start, half)
-    return left + _sum_upto_128(table, fr, sr, start + half, n - half)
-
-
-@kernel
-def _sum_upto_512(table: np.ndarray, fr: np.ndarray, sr: np.ndarray, start: int, n: int) -> float:
-    if n <= 128:
-        return _long_block(table, fr, sr, start, n)
-    half = n // 2 - (n // 2) % 8
-    left = _sum_upto_256(table, fr, sr, start, half)
-    return left + _sum_upto_256(table, fr, sr, start + half, n - half)
-
-
-@kernel
-def _sum_upto_1024(table: np.ndarray, fr: np.ndarray, sr: np.ndarray, start: int, n: int) -> float:
-    if n <= 128:
-        return _long_block(table, fr, sr, start, n)
-    half = n // 2 - (n // 2) % 8
-    left = _sum_upto_512(table, fr, sr, start, half)
-    return left + _sum_upto_512(table, fr, sr, start + half, n - half)
-
-
-@kernel
-def _sum_upto_2048(table: np.ndarray, fr: np.ndarray, sr: np.ndarray, start: int, n: int) -> float:
-    if n <= 128:
-        return _long_block(table, fr, sr, start, n)
-    half = n // 2 - (n // 2) % 8
-    left = _sum_upto_1024(table, fr, sr, start, half)
-    return left + _sum_upto_1024(table, fr, sr, start + half, n - half)
+    numpy halves a sum of more than 128 elements (the first half a multiple of 8) until the
+    parts are blocks of at most 128; a power of two halves evenly, so the sum is a balanced
+    tree over blocks of exactly 128. The blocks are added here in order, with one pending
+    partial sum a level (a binary counter): one loop, one block inlined, no recursion (numba
+    cannot cache it) and no array (an allocation). Why not every width: a grid fires 2^n
+    corners, and the general halving, one function a level, cost seconds of compile time.
+    """
+    blocks = n // 128
+    if n % 128 or blocks & (blocks - 1) or n > MAX_FIRED:
+        raise ValueError(
+            "a compiled weighted sum of more than 128 rules adds a power of two of them (a "
+            "grid's 2^n fired corners), at most MAX_FIRED (2048)"
+        )
+    p0 = p1 = p2 = p3 = total = 0.0
+    for j in range(blocks):
+        total = _product_block(table, fr, sr, 128 * j, 128)
+        if not j & 1:
+            p0 = total
+            continue
+        total = p0 + total
+        if not j & 2:
+            p1 = total
+            continue
+        total = p1 + total
+        if not j & 4:
+            p2 = total
+            continue
+        total = p2 + total
+        if not j & 8:
+            p3 = total
+            continue
+        total = p3 + total
+    return total
 
 
 @kernel
@@ -200,7 +183,7 @@ def fire(
             fired[c] = base + corner[c]
 
 
-@kernel
+@inlined_kernel
 def read(
     table: np.ndarray,
     flat: np.ndarray,
@@ -210,7 +193,10 @@ def read(
     clip: bool,
     out: np.ndarray,
 ) -> None:
-    """``out[r] = sum_c table[flat[r, c]] * strength[r, c]``, clipped to [lo, hi] if ``clip``."""
+    """``out[r] = sum_c table[flat[r, c]] * strength[r, c]``, clipped to [lo, hi] if ``clip``.
+
+    Inlined into the kernels that call it: called as a kernel with a constant ``clip``, numba
+    would compile it once more for each constant (a second of compile time each)."""
     for r in range(flat.shape[0]):
         u = _weighted_sum(table, flat, strength, r)
         if clip:
