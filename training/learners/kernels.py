@@ -99,8 +99,8 @@ def _long_sum(table: np.ndarray, fr: np.ndarray, sr: np.ndarray, n: int) -> floa
     parts are blocks of at most 128; a power of two halves evenly, so the sum is a balanced
     tree over blocks of exactly 128. The blocks are added here in order, with one pending
     partial sum a level (a binary counter): one loop, one block inlined, no recursion (numba
-    cannot cache it) and no array (an allocation). Why not every width: a grid fires 2^n
-    corners, and the general halving, one function a level, cost seconds of compile time.
+    cannot cache it). Why not every width: a grid fires 2^n corners, and the general
+    halving, one function a level, cost seconds of compile time.
     """
     blocks = n // 128
     if n % 128 or blocks & (blocks - 1) or n > MAX_FIRED:
@@ -108,25 +108,18 @@ def _long_sum(table: np.ndarray, fr: np.ndarray, sr: np.ndarray, n: int) -> floa
             "a compiled weighted sum of more than 128 rules adds a power of two of them (a "
             "grid's 2^n fired corners), at most MAX_FIRED (2048)"
         )
-    p0 = p1 = p2 = p3 = total = 0.0
+    # pending[k]: the sum of the last 2^k blocks, waiting for its right half; 2048 products
+    # are 16 blocks, 4 levels, and the last block's sum climbs to level 4. A separate
+    # kernel, not inlined, so this array costs no reference-count pruning in the callers
+    pending = np.empty(5)
+    total = 0.0
     for j in range(blocks):
         total = _product_block(table, fr, sr, 128 * j, 128)
-        if not j & 1:
-            p0 = total
-            continue
-        total = p0 + total
-        if not j & 2:
-            p1 = total
-            continue
-        total = p1 + total
-        if not j & 4:
-            p2 = total
-            continue
-        total = p2 + total
-        if not j & 8:
-            p3 = total
-            continue
-        total = p3 + total
+        level = 0
+        while (j >> level) & 1:  # a right half: added to its left, one level up
+            total = pending[level] + total
+            level += 1
+        pending[level] = total
     return total
 
 
