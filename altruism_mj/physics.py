@@ -7,7 +7,7 @@ magic indices. Games build their rules on top of it.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 
 import mujoco
 import mujoco.batch
@@ -86,6 +86,36 @@ class BatchedSim:
             self.batch.step(None, nstep=self.substeps)
         elif len(ids):
             self.batch.step(ids, nstep=self.substeps)
+
+    def stepper(self, ids: np.ndarray | None) -> Callable[[int], None]:
+        """``step(nstep)``: ``batch.step(ids, nstep=nstep)``, the ids validated once.
+
+        Why: ``Batch.step`` checks its ids in Python at every call (about 9 us, which is more
+        than one physics step of a few of the room's simulations), and the room's near rooms
+        make ten single physics steps a control period with the same ids. The first call is
+        the public one, which validates them; the later ones call the batch's C step directly
+        (``Batch._b.step``, what ``Batch.step`` calls once its ids are valid) and raise the
+        batch's own ``SimulationError`` if a simulation failed. A mujoco whose ``Batch`` has
+        no such step gets the public call every time. ``ids`` sorted and unique, as for
+        :meth:`step`.
+        """
+        batch = self.batch
+        ids32 = None if ids is None or len(ids) == self.n_envs else ids.astype(np.int32)
+        raw = getattr(getattr(batch, "_b", None), "step", None)
+        stage = int(mujoco.mjtStage.mjSTAGE_NONE)
+        validated = False
+
+        def step(nstep: int) -> None:
+            nonlocal validated
+            if raw is None or not validated:
+                batch.step(ids32, nstep=nstep)
+                validated = True
+                return
+            failed = raw(ids32, nstep, stage)
+            if failed:
+                batch._check(ids32, failed)
+
+        return step
 
     def get_data(self, env: int) -> mujoco.MjData:
         """A full MjData of one simulation, for rendering or inspection (not for hot paths)."""

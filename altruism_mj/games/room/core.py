@@ -445,12 +445,7 @@ class RoomBatch(PlanarLockstep):
                 self._judge(far_ids, xy0[~near], 0, cfg.substeps)
             if len(near_ids):
                 self.near_steps += len(near_ids)
-                # int32, as mujoco.batch takes ids: converted once, not at every physics step
-                whole = None if len(near_ids) == self.n_envs else near_ids.astype(np.int32)
-                xy_prev = xy0[near]
-                for k in range(cfg.substeps):  # over physics steps, not environments
-                    self.sim.batch.step(whole, nstep=1)
-                    xy_prev = self._judge(near_ids, xy_prev, k, 1)
+                self._near_period(near_ids, xy0[near])
         if self.kernels == "numba":
             rules = _rules()
             new_exit = np.empty((self.n_envs, N_ROBOTS), dtype=bool)
@@ -458,6 +453,49 @@ class RoomBatch(PlanarLockstep):
             return new_exit
         self.exit_rank, new_exit = rank_exits(self.exit_rank, before, self.exit_time)
         return new_exit
+
+    def _near_period(self, ids: np.ndarray, xy: np.ndarray) -> None:
+        """A control period of environments ``ids`` where robots may touch: its physics steps
+        one at a time, each judged at once; ``xy`` (len(ids), 5, 2) the positions before it.
+
+        A near room steps ten times a period, so what a step costs besides the physics counts
+        tenfold: the ids are checked once (:meth:`BatchedSim.stepper`) and, compiled with the
+        robots' xy in the state rows, the judge's arguments are gathered once, leaving two
+        calls a physics step (the step and ``judge_rows``).
+        """
+        cfg = self.config
+        step = self.sim.stepper(ids)  # the ids checked once, not at each physics step
+        driver = self.driver if isinstance(self.driver, PlanarDriver) else None
+        columns = None if driver is None else driver.xy_columns
+        if self.kernels != "numba" or not self._hull_is_xy or driver is None or columns is None:
+            for k in range(cfg.substeps):  # over physics steps, not environments
+                step(1)
+                xy = self._judge(ids, xy, k, 1)
+            return
+        judge_rows = _rules().judge_rows
+        park = np.empty((2, len(ids) * N_ROBOTS), dtype=np.int64)
+        head = (self.sim.state, columns, driver.origin)
+        rest = (ids, self.in_room, self.steps, self.crash_step, self.exit_time, self.exit_rank)
+        tail = (1, self.sim.substeps, cfg.timestep, cfg.crash_distance**2, EXIT_Y, park)
+        judged = np.empty_like(xy)
+        for k in range(cfg.substeps):
+            step(1)
+            crashes, exits = judge_rows(*head, judged, xy, *rest, k, *tail)
+            if crashes or exits:
+                self._park_judged(park, crashes, exits, 1)
+                judged = self.agent_xy(ids)  # the positions after the parking
+            xy, judged = judged, xy  # this step's positions are the next one's xy0
+
+    def _park_judged(self, park: np.ndarray, crashes: int, exits: int, nsub: int) -> None:
+        """Park the robots a judge kernel found crashed (the first ``crashes`` columns of
+        ``park``: environment, robot) and exited (the next ``exits``)."""
+        if crashes and nsub > 1:
+            self.late_crashes += crashes
+        if crashes:
+            self._park(park[0, :crashes], park[1, :crashes], CRASH_PARK)
+        if exits:
+            done = slice(crashes, crashes + exits)
+            self._park(park[0, done], park[1, done], EXIT_PARK)
 
     def _compiled_judge(
         self, ids: np.ndarray, xy0: np.ndarray, sub0: int, nsub: int
@@ -494,13 +532,7 @@ class RoomBatch(PlanarLockstep):
             xy = self.agent_xy(ids)
             hull = xy if self._hull_is_xy else self.driver.point(self.hull_offset, ids)
             crashes, exits = rules.judge(hull, xy, xy0, *rest)
-        if crashes and nsub > 1:
-            self.late_crashes += crashes
-        if crashes:
-            self._park(park[0, :crashes], park[1, :crashes], CRASH_PARK)
-        if exits:
-            done = slice(crashes, crashes + exits)
-            self._park(park[0, done], park[1, done], EXIT_PARK)
+        self._park_judged(park, crashes, exits, nsub)
         return xy, bool(crashes or exits)
 
     def step(self, action: PlanarAction, ids: np.ndarray | None = None) -> RoomStep:

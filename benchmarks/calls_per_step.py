@@ -1,0 +1,63 @@
+"""Python-level calls per control step of a quick training, counted (not sampled).
+
+Why: issue 17 asks that at most a few calls per control step stay in Python; a sampling
+profile gives time shares, not counts. This runs one training of GAME (the quick config,
+BATCH runs, EPISODES each, one MuJoCo thread, compiled kernels) under cProfile, which counts
+every Python function and C builtin called (numpy's functions and methods, a kernel's
+dispatch, ``Batch.step``), and divides by the control steps: the calls of the game core's
+``advance`` (or ``step``), one per control step of the batch.
+
+    python benchmarks/calls_per_step.py stag_hunt 4 100 [--top 25]
+
+Prints the total, then the most-called functions with their calls per control step. The
+count is exact and repeatable (the same seed plays the same games), unlike a timing.
+"""
+
+from __future__ import annotations
+
+import cProfile
+import pstats
+import sys
+from pathlib import Path
+
+import numpy as np
+from training_rate import quick_batch  # this folder is the script's first import path
+
+#: the game cores' per-control-step entry points: one call each per control step of the batch
+STEP_NAMES = ("advance",)
+
+
+def main() -> None:
+    sys.argv, top = _split_top(sys.argv)
+    args, exp, learning, genes = quick_batch(__doc__.splitlines()[0])
+    profile = cProfile.Profile()
+    profile.enable()
+    learning.train(exp, genes, np.random.SeedSequence(1).spawn(args.batch))
+    profile.disable()
+    stats = pstats.Stats(profile).stats  # type: ignore[attr-defined]
+    steps = sum(
+        calls
+        for (path, _, name), (calls, *_rest) in stats.items()
+        if name in STEP_NAMES and "/games/" in path and path.endswith("core.py")
+    )
+    if not steps:
+        raise SystemExit("no control steps counted: the core has no advance() (numpy kernels?)")
+    total = sum(primitive for primitive, *_rest in stats.values())
+    print(f"{args.game} batch {args.batch}, {args.episodes} episodes: {steps} control steps")
+    print(f"{total / steps:.1f} Python-level calls per control step ({total} in all)")
+    rows = sorted(stats.items(), key=lambda kv: -kv[1][0])[:top]
+    for (path, line, name), (calls, *_rest) in rows:
+        where = f"{Path(path).name}:{line}" if line else path
+        print(f"  {calls / steps:7.2f}  {name}  ({where})")
+
+
+def _split_top(argv: list[str]) -> tuple[list[str], int]:
+    """argv without ``--top N``, and N (default 25)."""
+    if "--top" in argv:
+        i = argv.index("--top")
+        return argv[:i] + argv[i + 2 :], int(argv[i + 1])
+    return argv, 25
+
+
+if __name__ == "__main__":
+    main()

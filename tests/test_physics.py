@@ -1,0 +1,44 @@
+"""The batched-physics layer: stepping some simulations repeatedly with the ids checked once."""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+import pytest
+
+from altruism_mj.physics import BatchedSim
+
+BALLS = """<mujoco><option timestep="0.01"/><worldbody>
+<geom type="plane" size="5 5 .1"/><body pos="0 0 1"><freejoint/><geom size=".1"/></body>
+</worldbody></mujoco>"""
+
+
+def _sims(n: int) -> tuple[BatchedSim, BatchedSim]:
+    model = mujoco.MjModel.from_xml_string(BALLS)
+    a, b = BatchedSim(model, n, substeps=1), BatchedSim(model, n, substeps=1)
+    rng = np.random.default_rng(0)
+    b.qvel[:] = a.qvel[:] = rng.normal(size=a.qvel.shape)
+    return a, b
+
+
+@pytest.mark.parametrize("ids", [None, np.array([1, 3, 4]), np.arange(6)])
+def test_a_stepper_steps_as_batch_step_does(ids):
+    """Ten single physics steps through the stepper (the first public, the rest the batch's
+    C step) leave every simulation's state as ten ``Batch.step`` calls do, bit for bit, and
+    the simulations outside ``ids`` untouched."""
+    stepped, reference = _sims(6)
+    step = stepped.stepper(ids)
+    for _ in range(10):
+        step(1)
+        reference.batch.step(ids, nstep=1)
+    assert stepped.state.tobytes() == reference.state.tobytes()
+    if ids is not None and len(ids) < 6:
+        untouched = np.setdiff1d(np.arange(6), ids)
+        fresh, _ = _sims(6)
+        assert (stepped.state[untouched] == fresh.state[untouched]).all()
+
+
+def test_a_stepper_refuses_bad_ids_at_its_first_call():
+    sim, _ = _sims(3)
+    with pytest.raises(ValueError, match="sorted and unique"):
+        sim.stepper(np.array([2, 1]))(1)
