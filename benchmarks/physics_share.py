@@ -3,8 +3,9 @@
 Why: on a shared host the training rate of one commit moves by a third from run to run (the
 same code read 247 k and 354 k steps per CPU second in one hour), far more than a change to the
 trainer's own work. Both the physics and the rest slow down together, so their ratio holds
-still: this times every ``mujoco.batch.Batch.step`` call inside a real training (the room's near
-rooms step it directly) and prints the share of the wall time it took, and the seconds spent
+still: this times every ``mujoco.batch.Batch.step`` call inside a real training, and every step
+of a ``BatchedSim.stepper`` (the room's near rooms, whose steps after the first call the batch's
+C step directly), and prints the share of the wall time it took, and the seconds spent
 outside it (the trainer: learner, rules, bookkeeping, the wrappers around the physics).
 Compare commits by running it alternately from each one's tree:
 
@@ -17,12 +18,15 @@ workers do; one MuJoCo thread.
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import replace
 from typing import Any
 
 import mujoco.batch
 import numpy as np
 from training_rate import quick_batch  # this folder is the script's first import path
+
+from altruism_mj.physics import BatchedSim
 
 
 def main() -> None:
@@ -33,17 +37,35 @@ def main() -> None:
 
     inside = [0.0]
     step = mujoco.batch.Batch.step
+    stepper = getattr(BatchedSim, "stepper", None)  # absent before e57de81
+    depth = [0]  # a stepper's first call is Batch.step: timed once, not twice
 
-    def timed_step(batch: mujoco.batch.Batch, *call: Any, **options: Any) -> None:
-        start = time.perf_counter()
-        step(batch, *call, **options)
-        inside[0] += time.perf_counter() - start
+    def timed(call: Callable[..., None]) -> Callable[..., None]:
+        def timed_call(*args: Any, **options: Any) -> None:
+            depth[0] += 1
+            start = time.perf_counter()
+            try:
+                call(*args, **options)
+            finally:
+                depth[0] -= 1
+                if not depth[0]:
+                    inside[0] += time.perf_counter() - start
 
-    mujoco.batch.Batch.step = timed_step  # type: ignore[method-assign]
+        return timed_call
+
+    def timed_stepper(sim: BatchedSim, ids: np.ndarray | None) -> Callable[[int], None]:
+        assert stepper is not None
+        return timed(stepper(sim, ids))
+
+    mujoco.batch.Batch.step = timed(step)  # type: ignore[method-assign]
+    if stepper is not None:
+        BatchedSim.stepper = timed_stepper  # type: ignore[method-assign]
     started = time.perf_counter()
     trained = learning.train(exp, genes, np.random.SeedSequence(1).spawn(args.batch))
     wall = time.perf_counter() - started
     mujoco.batch.Batch.step = step  # type: ignore[method-assign]
+    if stepper is not None:
+        BatchedSim.stepper = stepper  # type: ignore[method-assign]
     print(
         f"{args.game} batch {args.batch}: physics share {inside[0] / wall:.3f}, outside "
         f"{wall - inside[0]:.2f} s of {wall:.2f} s ({trained.env_steps / wall / 1e3:.0f} k steps/s)"
