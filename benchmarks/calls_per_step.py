@@ -5,7 +5,7 @@ profile gives time shares, not counts. This runs one training of GAME (the quick
 BATCH runs, EPISODES each, one MuJoCo thread, compiled kernels) under cProfile, which counts
 every Python function and C builtin called (numpy's functions and methods, a kernel's
 dispatch, ``Batch.step``), and divides by the control steps: the calls of the game core's
-``advance`` (or ``step``), one per control step of the batch.
+``advance`` (or, in a core without it, ``step``), one per control step of the batch.
 
     python benchmarks/calls_per_step.py stag_hunt 4 100 [--top 25]
 
@@ -23,8 +23,9 @@ from pathlib import Path
 import numpy as np
 from training_rate import quick_batch  # this folder is the script's first import path
 
-#: the game cores' per-control-step entry points: one call each per control step of the batch
-STEP_NAMES = ("advance",)
+#: the game cores' per-control-step entry points, one call each per control step of the
+#: batch: the compiled seam's ``advance`` or, in a core without it (an older commit), ``step``
+STEP_NAMES = ("advance", "step")
 
 
 def main() -> None:
@@ -35,13 +36,13 @@ def main() -> None:
     learning.train(exp, genes, np.random.SeedSequence(1).spawn(args.batch))
     profile.disable()
     stats = pstats.Stats(profile).stats  # type: ignore[attr-defined]
-    steps = sum(
-        calls
-        for (path, _, name), (calls, *_rest) in stats.items()
-        if name in STEP_NAMES and "/games/" in path and path.endswith("core.py")
-    )
+    entries: dict[str, int] = {}
+    for (path, _, name), (calls, *_rest) in stats.items():
+        if name in STEP_NAMES and "/games/" in path and path.endswith("core.py"):
+            entries[name] = entries.get(name, 0) + calls
+    steps = next((entries[name] for name in STEP_NAMES if name in entries), 0)
     if not steps:
-        raise SystemExit("no control steps counted: the core has no advance() (numpy kernels?)")
+        raise SystemExit("no control steps counted: the core has neither advance() nor step()")
     total = sum(primitive for primitive, *_rest in stats.values())
     print(f"{args.game} batch {args.batch}, {args.episodes} episodes: {steps} control steps")
     print(f"{total / steps:.1f} Python-level calls per control step ({total} in all)")
