@@ -18,6 +18,7 @@ from __future__ import annotations
 import cProfile
 import pstats
 import sys
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -31,6 +32,9 @@ STEP_NAMES = ("advance", "step")
 def main() -> None:
     sys.argv, top = _split_top(sys.argv)
     args, exp, learning, genes = quick_batch(__doc__.splitlines()[0])
+    # a few episodes first: the kernels compile (or load) outside the count, as in the bench
+    warm = replace(exp, train=replace(exp.train, episodes=3))
+    learning.train(warm, genes[:2], np.random.SeedSequence(5).spawn(2))
     profile = cProfile.Profile()
     profile.enable()
     learning.train(exp, genes, np.random.SeedSequence(1).spawn(args.batch))
