@@ -17,8 +17,6 @@ from __future__ import annotations
 
 import cProfile
 import pstats
-import sys
-from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -30,11 +28,10 @@ STEP_NAMES = ("advance", "step")
 
 
 def main() -> None:
-    sys.argv, top = _split_top(sys.argv)
-    args, exp, learning, genes = quick_batch(__doc__.splitlines()[0])
-    # a few episodes first: the kernels compile (or load) outside the count, as in the bench
-    warm = replace(exp, train=replace(exp.train, episodes=3))
-    learning.train(warm, genes[:2], np.random.SeedSequence(5).spawn(2))
+    args, exp, learning, genes = quick_batch(
+        __doc__.splitlines()[0],
+        lambda parser: parser.add_argument("--top", type=int, default=25, help="rows listed"),
+    )
     profile = cProfile.Profile()
     profile.enable()
     learning.train(exp, genes, np.random.SeedSequence(1).spawn(args.batch))
@@ -50,18 +47,10 @@ def main() -> None:
     total = sum(primitive for primitive, *_rest in stats.values())
     print(f"{args.game} batch {args.batch}, {args.episodes} episodes: {steps} control steps")
     print(f"{total / steps:.1f} Python-level calls per control step ({total} in all)")
-    rows = sorted(stats.items(), key=lambda kv: -kv[1][0])[:top]
+    rows = sorted(stats.items(), key=lambda kv: -kv[1][0])[: args.top]
     for (path, line, name), (calls, *_rest) in rows:
         where = f"{Path(path).name}:{line}" if line else path
         print(f"  {calls / steps:7.2f}  {name}  ({where})")
-
-
-def _split_top(argv: list[str]) -> tuple[list[str], int]:
-    """argv without ``--top N``, and N (default 25)."""
-    if "--top" in argv:
-        i = argv.index("--top")
-        return argv[:i] + argv[i + 2 :], int(argv[i + 1])
-    return argv, 25
 
 
 if __name__ == "__main__":

@@ -19,7 +19,6 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
-from dataclasses import replace
 from typing import Any
 
 import mujoco.batch
@@ -31,9 +30,6 @@ from altruism_mj.physics import BatchedSim
 
 def main() -> None:
     args, exp, learning, genes = quick_batch(__doc__.splitlines()[0])
-    # a few episodes of two runs: every kernel of the loop (restarts, masked runs) called once
-    warm = replace(exp, train=replace(exp.train, episodes=3))
-    learning.train(warm, genes[:2], np.random.SeedSequence(5).spawn(2))
 
     inside = [0.0]
     step = mujoco.batch.Batch.step

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import argparse
 import time
+from collections.abc import Callable
 from dataclasses import replace
 from typing import Any
 
@@ -23,14 +24,19 @@ from training.bench.workers import prepare
 from training.games import GameLearning, get_game
 
 
-def quick_batch(description: str) -> tuple[argparse.Namespace, Any, GameLearning, list]:
-    """GAME BATCH EPISODES from the command line: the quick config with that many episodes on
-    one MuJoCo thread, the game's learning entry (prepared, as the bench's workers do) and
-    the batch's genes. Shared with ``physics_share.py``."""
+def quick_batch(
+    description: str, options: Callable[[argparse.ArgumentParser], object] | None = None
+) -> tuple[argparse.Namespace, Any, GameLearning, list]:
+    """GAME BATCH EPISODES from the command line (and what ``options`` adds to the parser):
+    the quick config with that many episodes on one MuJoCo thread, the game's learning entry
+    (prepared and warmed up, as the bench's workers do) and the batch's genes. Shared with
+    ``physics_share.py`` and ``calls_per_step.py``."""
     parser = argparse.ArgumentParser(description=description)
     parser.add_argument("game")
     parser.add_argument("batch", type=int, help="runs in the batch")
     parser.add_argument("episodes", type=int, help="episodes per run")
+    if options is not None:
+        options(parser)
     args = parser.parse_args()
     exp, _ = read_experiment(bench_game(args.game), "quick")
     exp = replace(exp, train=replace(exp.train, episodes=args.episodes, threads=1))

@@ -39,18 +39,20 @@ _WARMED: set[tuple[str, Any]] = set()
 def prepare(learning: GameLearning, exp: Any) -> None:
     """Train (or load) what the trainer caches once per layout, as the GA reuses it: the
     hierarchical games' low-level policies (``low_level_policies(exp)`` next to the trainer);
-    then, once per process, a one-episode training of one run, so that the kernels' first
-    call (loading or compiling them, about 1 s; the bench reports it apart) is not timed as
-    training. A GA worker pays it once per tune, not once per batch."""
+    then, once per process, a training of two runs of three episodes, so that the kernels'
+    first calls (loading or compiling them; the bench reports it apart) are not timed as
+    training: two runs, so that a run finishing before the other masks it, and three
+    episodes, so that a flat game restarts. A GA worker pays it once per tune, not once per
+    batch."""
     llps = getattr(import_module(learning.train.__module__), "low_level_policies", None)
     if llps is not None:
         llps(exp)
     key = (learning.name, getattr(getattr(exp, "learner", None), "kernels", None))
     if key not in _WARMED:
         _WARMED.add(key)
-        warm = replace(exp, train=replace(exp.train, episodes=1, threads=1))
+        warm = replace(exp, train=replace(exp.train, episodes=3, threads=1))
         genes = {g: float(getattr(exp.hyper, g)) for g in learning.genes}
-        learning.train(warm, [genes], np.random.SeedSequence(0).spawn(1))
+        learning.train(warm, [genes] * 2, np.random.SeedSequence(0).spawn(2))
 
 
 def train_sample(

@@ -465,16 +465,15 @@ class RoomBatch(PlanarLockstep):
         """
         cfg = self.config
         step = self.sim.stepper(ids)  # the ids checked once, not at each physics step
-        driver = self.driver if isinstance(self.driver, PlanarDriver) else None
-        columns = None if driver is None else driver.xy_columns
-        if self.kernels != "numba" or not self._hull_is_xy or driver is None or columns is None:
+        driver = self._rows_driver()
+        if self.kernels != "numba" or driver is None:
             for k in range(cfg.substeps):  # over physics steps, not environments
                 step(1)
                 xy = self._judge(ids, xy, k, 1)
             return
         judge_rows = _rules().judge_rows
         park = np.empty((2, len(ids) * N_ROBOTS), dtype=np.int64)
-        head = (self.sim.state, columns, driver.origin)
+        head = (self.sim.state, driver.xy_columns, driver.origin)
         rest = (ids, self.in_room, self.steps, self.crash_step, self.exit_time, self.exit_rank)
         tail = (1, self.sim.substeps, cfg.timestep, cfg.crash_distance**2, EXIT_Y, park)
         judged = np.empty_like(xy)
@@ -485,6 +484,15 @@ class RoomBatch(PlanarLockstep):
                 self._park_judged(park, crashes, exits, 1)
                 judged = self.agent_xy(ids)  # the positions after the parking
             xy, judged = judged, xy  # this step's positions are the next one's xy0
+
+    def _rows_driver(self) -> PlanarDriver | None:
+        """The driver, where a judge kernel reads the robots' xy from the state rows itself
+        (``judge_rows``: a planar driver with its slides in the rows, the hull on the xy);
+        None where the positions must come through the driver."""
+        driver = self.driver
+        if self._hull_is_xy and isinstance(driver, PlanarDriver) and driver.xy_columns is not None:
+            return driver
+        return None
 
     def _park_judged(self, park: np.ndarray, crashes: int, exits: int, nsub: int) -> None:
         """Park the robots a judge kernel found crashed (the first ``crashes`` columns of
@@ -523,8 +531,8 @@ class RoomBatch(PlanarLockstep):
             EXIT_Y,
             park,
         )
-        driver = self.driver
-        if self._hull_is_xy and isinstance(driver, PlanarDriver) and driver.xy_columns is not None:
+        driver = self._rows_driver()
+        if driver is not None:
             xy = np.empty((len(ids), N_ROBOTS, 2))
             state, columns = self.sim.state, driver.xy_columns
             crashes, exits = rules.judge_rows(state, columns, driver.origin, xy, xy0, *rest)
