@@ -31,6 +31,8 @@ class BatchedSim:
         self.ctrl = self.batch.bind("ctrl")
         #: the (n, nstate) state rows; qpos, qvel and ctrl are views of parts of them
         self.state = self.batch.state
+        #: ``step(nstep)`` of every simulation: each control step's call, checked once
+        self._step_every = self.stepper(None)
 
     def state_columns(self, field: str, addresses: Sequence[int] | np.ndarray) -> np.ndarray:
         """Columns of :attr:`state` holding ``field[addresses]``, for one gather of many fields.
@@ -80,10 +82,12 @@ class BatchedSim:
         """Advance the given simulations (default all) by one control period.
 
         ``ids`` are sorted and unique, so all of them is passed as None: the batch then skips
-        validating them, which costs more than stepping a few cheap simulations.
+        validating them, which costs more than stepping a few cheap simulations. Every
+        simulation steps through :meth:`stepper`, whose later calls skip ``Batch.step``'s
+        Python wrapper too (four of the hallway's seventeen Python-level calls a control step).
         """
         if ids is None or len(ids) == self.n_envs:
-            self.batch.step(None, nstep=self.substeps)
+            self._step_every(self.substeps)
         elif len(ids):
             self.batch.step(ids, nstep=self.substeps)
 

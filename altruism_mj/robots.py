@@ -188,9 +188,9 @@ class PlanarDriver:
 
     def place(self, ids: np.ndarray, xy: np.ndarray) -> None:
         """Put the robots of environments ``ids`` at ``xy`` (len(ids), n_agents, 2)."""
-        qpos = self.sim.qpos
-        qpos[np.ix_(ids, self._x)] = xy[..., 0] - self.origin[:, 0]
-        qpos[np.ix_(ids, self._y)] = xy[..., 1] - self.origin[:, 1]
+        qpos, rows = self.sim.qpos, np.asarray(ids)[:, None]  # np.ix_'s cells, without its calls
+        qpos[rows, self._x] = xy[..., 0] - self.origin[:, 0]
+        qpos[rows, self._y] = xy[..., 1] - self.origin[:, 1]
 
     def write_pose(self, qpos: np.ndarray, xy: np.ndarray, yaw: np.ndarray) -> None:
         """Write poses (T, n_agents, 2) and yaws (T, n_agents) into qpos rows, for replays."""
@@ -201,11 +201,11 @@ class PlanarDriver:
     def set_pose(self, ids: np.ndarray, xy: np.ndarray, yaw: np.ndarray) -> None:
         """Pose the robots of environments ``ids`` ((len(ids), n_agents, 2) and (.., n_agents))
         and aim the yaw servo at ``yaw``, so a robot at rest keeps facing that way."""
-        qpos = self.sim.qpos
-        qpos[np.ix_(ids, self._x)] = xy[..., 0] - self.origin[:, 0]
-        qpos[np.ix_(ids, self._y)] = xy[..., 1] - self.origin[:, 1]
-        qpos[np.ix_(ids, self._yaw)] = yaw
-        self.sim.ctrl[np.ix_(ids, self._turn)] = yaw
+        qpos, rows = self.sim.qpos, np.asarray(ids)[:, None]  # np.ix_'s cells, without its calls
+        qpos[rows, self._x] = xy[..., 0] - self.origin[:, 0]
+        qpos[rows, self._y] = xy[..., 1] - self.origin[:, 1]
+        qpos[rows, self._yaw] = yaw
+        self.sim.ctrl[rows, self._turn] = yaw
 
     def stop(self, env: np.ndarray, agent: np.ndarray) -> None:
         """Zero the drive commands of robots (env[k], agent[k]); the yaw servo keeps its

@@ -42,3 +42,17 @@ def test_a_stepper_refuses_bad_ids_at_its_first_call():
     sim, _ = _sims(3)
     with pytest.raises(ValueError, match="sorted and unique"):
         sim.stepper(np.array([2, 1]))(1)
+
+
+@pytest.mark.parametrize("ids", [None, np.arange(6), np.array([0, 2, 5])])
+def test_control_steps_step_as_batch_step_does(ids):
+    """``BatchedSim.step``, whose steps of every simulation after the first go to the batch's
+    C step, leaves the states of ten ``Batch.step(ids, nstep=substeps)`` calls, bit for bit."""
+    model = mujoco.MjModel.from_xml_string(BALLS)
+    stepped, reference = BatchedSim(model, 6, substeps=3), BatchedSim(model, 6, substeps=3)
+    stepped.qvel[:] = reference.qvel[:] = np.random.default_rng(1).normal(size=(6, 6))
+    for _ in range(10):
+        stepped.step(ids)
+        reference.batch.step(None if ids is None or len(ids) == 6 else ids, nstep=3)
+    assert stepped.state.tobytes() == reference.state.tobytes()
+    assert not (stepped.state == BatchedSim(model, 6, substeps=3).state).all()  # it moved

@@ -107,21 +107,50 @@ def _below(table: dict[int, tuple[int, int, list[str]]], roots: set[int]) -> set
 @dataclass
 class Node:
     """One ``ray start``: its processes are its process group (``ray start`` ran as a session
-    leader) and everything below them (Ray puts its workers in process groups of their own)."""
+    leader), the processes whose command line names its temp folder (its raylet and log
+    monitor: under the full suite's load on the 2-core VM, a lookup by group alone once found
+    none of the second node's processes while its raylet still logged), and everything below
+    them (Ray puts its workers in process groups of their own)."""
 
     name: str
     pgid: int
+    temp: Path | None = None  # its --temp-dir, whose logs explain a node that went away
+
+    def _own(self, table: dict[int, tuple[int, int, list[str]]]) -> set[int]:
+        mark = f"{self.temp}/" if self.temp is not None else None
+        return {
+            pid
+            for pid, (_, pg, cmd) in table.items()
+            if pg == self.pgid or (mark is not None and any(mark in part for part in cmd))
+        }
 
     def pids(self) -> set[int]:
         table = _procs()
-        return _below(table, {pid for pid, (_, pg, _) in table.items() if pg == self.pgid})
+        return _below(table, self._own(table))
 
     def raylet(self) -> int:
         table = _procs()
-        for pid, (_, pg, cmd) in table.items():
-            if pg == self.pgid and cmd and cmd[0].endswith("/raylet"):
+        for pid in self._own(table):
+            cmd = table[pid][2]
+            if cmd and cmd[0].endswith("/raylet"):
                 return pid
-        raise AssertionError(f"no raylet in node {self.name}")
+        raylets = {
+            p: (pg, cmd[1:2]) for p, (_, pg, cmd) in table.items() if cmd and "/raylet" in cmd[0]
+        }
+        raise AssertionError(
+            f"no raylet in node {self.name} (group {self.pgid}); raylets: {raylets}{self.logs()}"
+        )
+
+    def logs(self, lines: int = 12) -> str:
+        """The last ``lines`` of the node's raylet and GCS logs, for a failure message."""
+        logs = self.temp / "session_latest" / "logs" if self.temp else None
+        text = ""
+        for name in ("raylet.out", "raylet.err", "gcs_server.out", "gcs_server.err"):
+            path = logs / name if logs else None
+            if path is not None and path.is_file():
+                tail = path.read_text(errors="replace").splitlines()[-lines:]
+                text += f"\n--- {path}\n" + "\n".join(tail)
+        return text
 
     def kill(self) -> None:
         """SIGKILL every process of this node (and nothing else), until none is left."""
@@ -188,7 +217,7 @@ def _start_node(name: str, args: list[str], temp: Path, env: dict[str, str]) -> 
         env=env,
         session=True,
     )
-    node = Node(name, pid)
+    node = Node(name, pid, temp)
     if rc != 0:
         node.kill()
         raise AssertionError(f"ray start of the {name} node failed:\n{out}")

@@ -27,12 +27,14 @@ The mover protocol the LLP trainer needs from a game batch: ``n_envs``, ``reset(
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import json
 import os
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import asdict, dataclass
 from pathlib import Path
+from types import ModuleType
 from typing import Any, Protocol
 
 import mujoco
@@ -233,17 +235,23 @@ class LowLevelPolicies:
 
     def heading(self, which: np.ndarray, xy: np.ndarray) -> np.ndarray:
         """Greedy heading of LLP ``which`` (...,) at positions ``xy`` (..., 2), rad."""
-        shape = np.shape(which)
-        if self.kernels == "numba":
-            from training.learners import kernels  # on first use: numba's import is 0.3 s
-
-            rows = np.asarray(which, dtype=np.int64).reshape(-1)
-            out = np.empty(len(rows))
+        if self.kernels == "numba":  # every control step: a few calls, the kernel writing out
+            rows = np.asarray(which, dtype=np.int64)
+            out = np.empty(rows.shape)
             points = np.asarray(xy, dtype=np.float64).reshape(-1, 2)
             actor = self.actor.reshape(-1)
-            args = (*self.grid.kernel_args, rows, self.grid.n_rules, actor, self.centre)
-            kernels.heading(points, *args, np.pi, out)
-            return out.reshape(shape)
+            _learner_kernels().heading(
+                points,
+                *self.grid.kernel_args,
+                rows.reshape(-1),
+                self.grid.n_rules,
+                actor,
+                self.centre,
+                np.pi,
+                out.reshape(-1),  # a view: the kernel fills ``out``
+            )
+            return out
+        shape = np.shape(which)
         index, strength = self.grid.fire(xy.reshape(-1, 2))
         rows = np.asarray(which).reshape(-1)
         u = np.add.reduce(self.actor[rows[:, None], index] * strength, axis=1)
@@ -251,6 +259,14 @@ class LowLevelPolicies:
         np.minimum(u, np.pi, out=u)
         u += self.centre[rows]
         return u.reshape(shape)
+
+
+@functools.cache
+def _learner_kernels() -> ModuleType:
+    """:mod:`training.learners.kernels`, imported on first use (numba's import is 0.3 s)."""
+    from training.learners import kernels
+
+    return kernels
 
 
 def segment_reaches(x0: np.ndarray, x1: np.ndarray, goal: np.ndarray, radius: float) -> np.ndarray:

@@ -231,11 +231,16 @@ def train_hierarchical(
     env.reset(np.arange(n_envs), starts[run_of_env, episode_of_env])
     choice = task.choose(hlp.output)  # replaced at step 0, where every agent decides
     decision_steps = exp.game.decision_steps
+    substeps = env.sim.substeps
     env_steps = 0
     # the core's compiled step, which builds no GameStep, where the learner is compiled too
     advance = task.advance if exp.learner.kernels == "numba" else None
+    # the live games' ids, which change only where a run's last episode ends: np.flatnonzero
+    # and live.any() took 2.7 us a control step (numpy 2.4 on the 2-core VM), and
+    # np.count_nonzero is numpy's cheapest "any" on a few dozen elements
+    ids = np.arange(n_envs)
 
-    while live.any():
+    while len(ids):
         if noise_pos == NOISE_BLOCK:
             for r, rng in enumerate(streams):  # once per NOISE_BLOCK steps, not per step
                 noise[r] = rng.standard_normal((NOISE_BLOCK, per_run * agents))
@@ -248,14 +253,13 @@ def train_hierarchical(
                 choice = task.choose(out)
         noise_pos += 1
         heading = task.heading(llps, env, choice)
-        ids = np.flatnonzero(live)
         if advance is not None:
             any_done = advance(env, heading, choice, ids) > 0
             step = env.last_step
         else:
             step = task.step(env, heading, choice, ids)
             any_done = bool(np.count_nonzero(step.terminated | step.truncated))
-        env_steps += len(ids) * env.sim.substeps
+        env_steps += len(ids) * substeps
         if task.rewards_every_step or any_done:
             hlp.collect(step.reward.ravel())
         if any_done:
@@ -270,7 +274,9 @@ def train_hierarchical(
             index = next_start[runs_f] + np.arange(len(finished)) - np.searchsorted(runs_f, runs_f)
             next_start += np.bincount(runs_f, minlength=runs)
             again = index < episodes
-            live[finished[~again]] = False
+            if not again.all():
+                live[finished[~again]] = False
+                ids = live.nonzero()[0]
             restart = finished[again]
             if len(restart):
                 env.reset(restart, starts[runs_f[again], index[again]])

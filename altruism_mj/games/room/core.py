@@ -432,16 +432,15 @@ class RoomBatch(PlanarLockstep):
             self.driver.apply(np.asarray(heading, dtype=np.float64), speed)
         self.command_speed = speed
         out = ~self.in_room  # robots that already left keep zero commands
-        if out.any():
-            e, r = np.nonzero(out)
+        if np.count_nonzero(out):  # numpy's cheapest "any" and indices on a few dozen cells
+            e, r = out.nonzero()
             self.driver.stop(e, r)
         if len(ids):
             xy0 = self.agent_xy(ids)
             near = np.ones(len(ids), bool) if self.exact else self._may_touch(ids, xy0)
             far_ids, near_ids = ids[~near], ids[near]
             if len(far_ids):
-                whole = None if len(far_ids) == self.n_envs else far_ids
-                self.sim.batch.step(whole, nstep=cfg.substeps)
+                self.sim.step(far_ids)  # every simulation: the C step, its ids checked once
                 self._judge(far_ids, xy0[~near], 0, cfg.substeps)
             if len(near_ids):
                 self.near_steps += len(near_ids)

@@ -121,7 +121,7 @@ def choose_llp(output: np.ndarray) -> np.ndarray:
 
 def hlp_inputs(xy: np.ndarray) -> np.ndarray:
     """(n_envs * 3, 6): every agent's HLP reads the x and y of all three, ``xy`` (n_envs, 3, 2)."""
-    return np.repeat(xy.reshape(len(xy), 6), 3, axis=0)
+    return xy.reshape(len(xy), 6).repeat(3, axis=0)  # the method: np.repeat wraps it
 
 
 def task(exp: StagHuntExperiment) -> HierarchicalTask:
