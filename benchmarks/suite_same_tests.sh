@@ -74,11 +74,7 @@ run() {  # label sha round
         | tee -a "$outdir/times.txt"
 }
 
-for ((r = 1; r <= rounds; r++)); do
-    if ((r % 2)); then
-        run old "$old_sha" "$r"; run new "$new_sha" "$r"
-    else
-        run new "$new_sha" "$r"; run old "$old_sha" "$r"
-    fi
-done
+# shellcheck source=alternate.sh
+source "$(dirname "$0")/alternate.sh"
+alternate "$rounds" "$old_sha" "$new_sha"
 echo "load average after: $(cut -d' ' -f1-3 /proc/loadavg)" | tee -a "$outdir/times.txt"
