@@ -201,10 +201,9 @@ class PlanarDriver:
     def set_pose(self, ids: np.ndarray, xy: np.ndarray, yaw: np.ndarray) -> None:
         """Pose the robots of environments ``ids`` ((len(ids), n_agents, 2) and (.., n_agents))
         and aim the yaw servo at ``yaw``, so a robot at rest keeps facing that way."""
-        qpos, rows = self.sim.qpos, np.asarray(ids)[:, None]  # np.ix_'s cells, without its calls
-        qpos[rows, self._x] = xy[..., 0] - self.origin[:, 0]
-        qpos[rows, self._y] = xy[..., 1] - self.origin[:, 1]
-        qpos[rows, self._yaw] = yaw
+        self.place(ids, xy)
+        rows = np.asarray(ids)[:, None]
+        self.sim.qpos[rows, self._yaw] = yaw
         self.sim.ctrl[rows, self._turn] = yaw
 
     def stop(self, env: np.ndarray, agent: np.ndarray) -> None:
