@@ -3,7 +3,9 @@
 With ``learner.kernels = "numba"`` the stag hunt and the room train through the core's
 ``advance`` (:class:`~altruism_mj.compiled_step.CompiledGameStep`: the planar driver's commands
 in two kernels around numpy's trigonometry, the physics, the rules kernels, no ``GameStep``
-built) and the HLP's decisions in one kernel (``kernels.decide``); with ``"numpy"`` through
+built), the HLP's decisions and episode ends in one kernel each (``kernels.decide``,
+``kernels.finish``) and the trainer's episode bookkeeping in one (``episodes.end_games``);
+with ``"numpy"`` through
 ``step`` and the numpy HLP. Both must give the same bytes.
 """
 
@@ -23,10 +25,11 @@ from training.games.room.learning import RoomExperiment
 from training.games.room.learning import task as room_task
 from training.games.stag_hunt.learning import StagHuntExperiment
 from training.games.stag_hunt.learning import task as stag_task
+from training.learners.episodes import end_games as end_games_kernel
 from training.learners.facl import TrainingDiverged
 from training.learners.fuzzy import FuzzyGrid
 from training.learners.hierarchical import HighLevelPolicy, SlotFACL
-from training.learners.hierarchical_trainer import train_hierarchical
+from training.learners.hierarchical_trainer import end_games, train_hierarchical
 
 
 @pytest.mark.parametrize("core", [StagHuntBatch, RoomBatch])
@@ -174,6 +177,75 @@ def test_the_compiled_decide_names_what_diverged(what):
             noise = np.array([0.0, 0.0, np.nan, 0.0, 0.0, 0.0])
         with pytest.raises(TrainingDiverged, match=f"non-finite {what} at control step 1"):
             hlp.decide(obs, np.ones(6, dtype=bool), noise)
+
+
+@pytest.mark.parametrize("sequential", [False, True], ids=["synchronous", "sequential"])
+def test_the_compiled_finish_names_a_diverged_td_error_and_writes_nothing_after(sequential):
+    """A non-finite reward at an episode's end: both backends raise the same error, and the
+    compiled one leaves the open decisions open, as the numpy path does when it raises."""
+    grid = FuzzyGrid(*GRIDS[1])
+    rng = np.random.default_rng(5)
+    order = np.tile(np.arange(3), 2) if sequential else None
+    pair = _hlp_pair(grid, 6, 2, order, rng, clip=True)
+    obs, everyone = inputs(grid, rng, 6), np.ones(6, dtype=bool)
+    for hlp in pair:
+        hlp.decide(obs, everyone, np.zeros(6))
+        hlp.collect(np.array([0.0, 0.0, np.nan, 0.0, 0.0, 0.0]))
+        with pytest.raises(TrainingDiverged, match="non-finite TD error at control step 1"):
+            hlp.finish(everyone)
+    compiled, reference = pair
+    for name in ("pending", "collected"):
+        assert same(getattr(compiled, name), getattr(reference, name)), name
+    assert compiled.pending[2]
+    for table in ("actor", "critic"):
+        assert same(getattr(compiled.facl, table), getattr(reference.facl, table)), table
+
+
+@pytest.mark.parametrize("per_run", [1, 3, 8])
+def test_the_compiled_episode_bookkeeping_is_the_numpy_one(per_run):
+    """Random games ending, step after step, until every run has played all its episodes:
+    the same outcomes booked, the same games restarted with the same runs' episodes, and the
+    same games stopped, whichever runs' games end together."""
+    rng = np.random.default_rng(per_run)
+    runs, episodes = 3, 11
+    n_envs = runs * per_run
+    run_of_env = np.repeat(np.arange(runs), per_run)
+
+    def fresh():
+        return {
+            "episode_of_env": np.tile(np.arange(per_run), runs),
+            "next_start": np.full(runs, per_run),
+            "success": np.zeros((runs, episodes), dtype=bool),
+            "episode_steps": np.zeros((runs, episodes), dtype=np.int64),
+            "live": np.ones(n_envs, dtype=bool),
+        }
+
+    compiled, reference = fresh(), fresh()
+    buffers = tuple(np.empty(n_envs, dtype=np.int64) for _ in range(3))
+    rounds = stops = 0
+    while reference["live"].any():
+        rounds += 1
+        terminated = rng.random(n_envs) < 0.3
+        truncated = ~terminated & (rng.random(n_envs) < 0.2)
+        terminated &= reference["live"]
+        truncated &= reference["live"]
+        game_success, steps = rng.random(n_envs) < 0.5, rng.integers(1, 99, n_envs)
+        ended, n_restart, stopped = end_games_kernel(
+            terminated, truncated, game_success, steps, episodes, run_of_env,
+            *compiled.values(), *buffers,
+        )  # fmt: skip
+        want = end_games(
+            terminated | truncated, game_success, steps, episodes, run_of_env, *reference.values()
+        )
+        got = (ended, *(b[:n_restart] for b in buffers), stopped)
+        assert got[0] == want[0] and got[-1] == want[-1]
+        for a, b in zip(got[1:-1], want[1:-1], strict=True):
+            assert same(a, b)
+        for name in reference:
+            assert same(compiled[name], reference[name]), name
+        stops += stopped
+    assert reference["episode_steps"].all()  # every episode of every run was booked
+    assert stops >= 1 and rounds > episodes // per_run
 
 
 def _trained(task, kernels: str, episodes: int):

@@ -573,9 +573,7 @@ class HighLevelPolicy:
         lo, hi = core.output_limits
         ranked = self.order is not None
         n_slots = len(self.learner)
-        if self._failed is None:  # the kernel's error report, kept for every call
-            self._failed = (np.empty(n_slots), np.empty(n_slots, dtype=np.int64))
-        failed_values, failed_slots = self._failed
+        failed_values, failed_slots = self._failure_report()
         k = core._kernels.decide(
             np.asarray(obs, dtype=np.float64),
             deciding,
@@ -614,11 +612,47 @@ class HighLevelPolicy:
 
     def finish(self, ending: np.ndarray) -> None:
         """Terminal TD step (V(s') = 0) for the slots in ``ending`` that have a decision open."""
+        if self.facl.compiled:
+            self._finish_compiled(ending)
+            return
         slots = np.flatnonzero(ending & self.pending)
         if len(slots):
             self._td(slots, None, None)
         self.pending[ending] = False
         self.collected[ending] = 0.0
+
+    def _failure_report(self) -> tuple[np.ndarray, np.ndarray]:
+        """The compiled kernels' error report (values, slots), made once and kept."""
+        if self._failed is None:
+            n_slots = len(self.learner)
+            self._failed = (np.empty(n_slots), np.empty(n_slots, dtype=np.int64))
+        return self._failed
+
+    def _finish_compiled(self, ending: np.ndarray) -> None:
+        """:meth:`finish` in one kernel (``kernels.finish``): the same numbers and errors."""
+        core = self.facl.core
+        failed_values, failed_slots = self._failure_report()
+        ranked = self.order is not None
+        k = core._kernels.finish(
+            np.asarray(ending, dtype=np.bool_),
+            self.learner,
+            self.order if ranked else self.learner,
+            ranked,
+            core.actor.reshape(-1),
+            core.critic.reshape(-1),
+            core.gamma,
+            core.alpha,
+            core.beta,
+            self.flat,
+            self.strength,
+            self.exploration,
+            self.pending,
+            self.collected,
+            failed_values,
+            failed_slots,
+        )
+        if k < 0:  # a non-finite TD error (see the kernel)
+            self._check(failed_values[: -1 - k], failed_slots[: -1 - k], "TD error")
 
     def _td(
         self, slots: np.ndarray, flat_next: np.ndarray | None, strength_next: np.ndarray | None

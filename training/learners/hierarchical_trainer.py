@@ -239,6 +239,8 @@ def train_hierarchical(
     # and live.any() took 2.7 us a control step (numpy 2.4 on the 2-core VM), and
     # np.count_nonzero is numpy's cheapest "any" on a few dozen elements
     ids = np.arange(n_envs)
+    end_games_kernel = _end_games_kernel() if advance is not None else None
+    restart_buffers = tuple(np.empty(n_envs, dtype=np.int64) for _ in range(3))
 
     while len(ids):
         if noise_pos == NOISE_BLOCK:
@@ -265,22 +267,33 @@ def train_hierarchical(
         if any_done:
             done = step.terminated | step.truncated
             hlp.finish(np.repeat(done, agents))
-            finished = np.flatnonzero(done)
-            runs_f = run_of_env[finished]  # sorted, since environments are run-major
-            success[runs_f, episode_of_env[finished]] = step.success[finished]
-            episode_steps[runs_f, episode_of_env[finished]] = env.steps[finished]
+            if end_games_kernel is not None:  # end_games in one compiled call: the same
+                ended, n_restart, stopped = end_games_kernel(
+                    step.terminated,
+                    step.truncated,
+                    step.success,
+                    env.steps,
+                    episodes,
+                    run_of_env,
+                    episode_of_env,
+                    next_start,
+                    success,
+                    episode_steps,
+                    live,
+                    *restart_buffers,
+                )
+                restart, restart_run, restart_episode = (b[:n_restart] for b in restart_buffers)
+            else:
+                ended, restart, restart_run, restart_episode, stopped = end_games(
+                    done, step.success, env.steps, episodes, run_of_env, episode_of_env,
+                    next_start, success, episode_steps, live,
+                )  # fmt: skip
             if progress is not None:
-                progress(len(finished))
-            index = next_start[runs_f] + np.arange(len(finished)) - np.searchsorted(runs_f, runs_f)
-            next_start += np.bincount(runs_f, minlength=runs)
-            again = index < episodes
-            if not again.all():
-                live[finished[~again]] = False
+                progress(ended)
+            if stopped:
                 ids = live.nonzero()[0]
-            restart = finished[again]
             if len(restart):
-                env.reset(restart, starts[runs_f[again], index[again]])
-                episode_of_env[restart] = index[again]
+                env.reset(restart, starts[restart_run, restart_episode])
 
     shape = (runs, per, -1) if per > 1 else (runs, -1)
     return TrainedBatch(
@@ -293,6 +306,46 @@ def train_hierarchical(
         wall_seconds=time.perf_counter() - start_time,
         substeps=env.sim.substeps,
     )
+
+
+def end_games(
+    done: np.ndarray,
+    game_success: np.ndarray,
+    steps: np.ndarray,
+    episodes: int,
+    run_of_env: np.ndarray,
+    episode_of_env: np.ndarray,
+    next_start: np.ndarray,
+    success: np.ndarray,
+    episode_steps: np.ndarray,
+    live: np.ndarray,
+) -> tuple[int, np.ndarray, np.ndarray, np.ndarray, bool]:
+    """Book the games that ended (``done``): their outcome and length at their run and
+    episode; each takes its run's next episode (``next_start``), the games of a run in game
+    order, or stops being ``live`` past the run's last one. Returns (games ended, the games
+    restarting, their runs, their new episodes, whether a game stopped for good).
+
+    The numpy reference of ``training.learners.episodes.end_games``, which the compiled
+    trainer calls instead."""
+    finished = np.flatnonzero(done)
+    runs_f = run_of_env[finished]  # sorted, since environments are run-major
+    success[runs_f, episode_of_env[finished]] = game_success[finished]
+    episode_steps[runs_f, episode_of_env[finished]] = steps[finished]
+    index = next_start[runs_f] + np.arange(len(finished)) - np.searchsorted(runs_f, runs_f)
+    next_start += np.bincount(runs_f, minlength=len(next_start))
+    again = index < episodes
+    stopped = not again.all()
+    live[finished[~again]] = False
+    restart = finished[again]
+    episode_of_env[restart] = index[again]
+    return len(finished), restart, runs_f[again], index[again], stopped
+
+
+def _end_games_kernel() -> Callable[..., tuple[int, int, bool]]:
+    """:func:`training.learners.episodes.end_games`, imported on first use (numba's import)."""
+    from training.learners.episodes import end_games as kernel
+
+    return kernel
 
 
 Exp = TypeVar("Exp", bound=HierarchicalExperiment[Any, Any, Any])

@@ -475,6 +475,146 @@ def heading(
         out[k] = u + centre[rows[k]]
 
 
+@inlined_kernel
+def _close_ranked(
+    slots: np.ndarray,
+    new_flat: np.ndarray,
+    new_strength: np.ndarray,
+    terminal: bool,
+    learner: np.ndarray,
+    rank: np.ndarray,
+    ranked: bool,
+    actor: np.ndarray,
+    critic: np.ndarray,
+    gamma: np.ndarray,
+    alpha: float,
+    beta: float,
+    flat: np.ndarray,
+    strength: np.ndarray,
+    exploration: np.ndarray,
+    pending: np.ndarray,
+    collected: np.ndarray,
+    failed_values: np.ndarray,
+    failed_slots: np.ndarray,
+) -> int:
+    """Close the open decisions (``pending``) among ``slots`` with one TD step each
+    (:func:`slot_update`): towards V of the new states (row j of ``new_flat`` and
+    ``new_strength`` for ``slots[j]``, read from the critic the ranks before left) or, with
+    ``terminal``, towards 0; with ``ranked``, rank by rank of ``rank``, lowest first, as
+    :meth:`HighLevelPolicy._td <training.learners.hierarchical.HighLevelPolicy._td>` does.
+
+    Returns 0, or the m > 0 TD errors of a rank that were not finite (their values and
+    slots in ``failed_values[:m]`` and ``failed_slots[:m]``; the later ranks are not updated,
+    as the numpy path raises there)."""
+    k, n_fired = slots.shape[0], flat.shape[1]
+    lowest, highest = 0, 0
+    if ranked:
+        first = True
+        for j in range(k):
+            if pending[slots[j]]:
+                r = rank[slots[j]]
+                if first or r < lowest:
+                    lowest = r
+                if first or r > highest:
+                    highest = r
+                first = False
+    for r in range(lowest, highest + 1):
+        m = 0
+        for j in range(k):
+            if pending[slots[j]] and (not ranked or rank[slots[j]] == r):
+                m += 1
+        if m == 0:
+            continue
+        group = np.empty(m, dtype=np.int64)  # indices into slots
+        m = 0
+        for j in range(k):
+            if pending[slots[j]] and (not ranked or rank[slots[j]] == r):
+                group[m] = j
+                m += 1
+        old_flat = np.empty((m, n_fired), dtype=np.int64)
+        old_strength = np.empty((m, n_fired))
+        reward, value_next = np.empty(m), np.empty(m)
+        taken_before, group_learner = np.empty(m), np.empty(m, dtype=np.int64)
+        for g in range(m):
+            c = slots[group[g]]
+            for f in range(n_fired):
+                old_flat[g, f] = flat[c, f]
+                old_strength[g, f] = strength[c, f]
+            reward[g] = collected[c]
+            taken_before[g] = exploration[c]
+            group_learner[g] = learner[c]
+            if terminal:
+                value_next[g] = 0.0
+            else:
+                value_next[g] = _weighted_sum(critic, new_flat, new_strength, group[g])
+        delta = np.empty(m)
+        slot_update(
+            actor, critic, old_flat, old_strength, reward, gamma, group_learner, value_next,
+            taken_before, alpha, beta, delta,
+        )  # fmt: skip
+        bad = 0
+        for g in range(m):
+            if not math.isfinite(delta[g]):
+                failed_values[bad] = delta[g]
+                failed_slots[bad] = slots[group[g]]
+                bad += 1
+        if bad:
+            return bad
+        if not ranked:
+            break
+    return 0
+
+
+@kernel
+def finish(
+    ending: np.ndarray,
+    learner: np.ndarray,
+    rank: np.ndarray,
+    ranked: bool,
+    actor: np.ndarray,
+    critic: np.ndarray,
+    gamma: np.ndarray,
+    alpha: float,
+    beta: float,
+    flat: np.ndarray,
+    strength: np.ndarray,
+    exploration: np.ndarray,
+    pending: np.ndarray,
+    collected: np.ndarray,
+    failed_values: np.ndarray,
+    failed_slots: np.ndarray,
+) -> int:
+    """:meth:`HighLevelPolicy.finish <training.learners.hierarchical.HighLevelPolicy.finish>`
+    in one call: the terminal TD step (V(s') = 0) of every slot in ``ending`` with a decision
+    open, rank by rank as :func:`decide` closes them, then the ending slots' bookkeeping.
+
+    Why: a stag hunt's game ends in about every other control step of a batch, and the numpy
+    path's rank groups were some fifteen calls each time. Returns the number of decisions
+    closed, or -(1 + m) when m TD errors were not finite (``failed_values[:m]`` and
+    ``failed_slots[:m]``; nothing after the check is written)."""
+    n_slots = ending.shape[0]
+    k = 0
+    for s in range(n_slots):
+        if ending[s] and pending[s]:
+            k += 1
+    slots = np.empty(k, dtype=np.int64)
+    j = 0
+    for s in range(n_slots):
+        if ending[s] and pending[s]:
+            slots[j] = s
+            j += 1
+    bad = _close_ranked(slots, flat, strength, True, learner, rank, ranked, actor, critic,
+                        gamma, alpha, beta, flat, strength, exploration, pending, collected,
+                        failed_values, failed_slots)  # fmt: skip
+    if bad:
+        return -1 - bad
+    for s in range(n_slots):
+        if ending[s]:
+            pending[s] = False
+            collected[s] = 0.0
+    return k
+
+
 @kernel
 def decide(
     obs: np.ndarray,
@@ -541,58 +681,11 @@ def decide(
     fire(x, lo, hi, scale, top, strides, corner, rows, n_rules, new_flat, new_strength)
 
     # the open decisions of the deciding slots, closed rank by rank (one rank: synchronous)
-    lowest, highest = 0, 0
-    if ranked:
-        first = True
-        for j in range(k):
-            if pending[slots[j]]:
-                r = rank[slots[j]]
-                if first or r < lowest:
-                    lowest = r
-                if first or r > highest:
-                    highest = r
-                first = False
-    for r in range(lowest, highest + 1):
-        m = 0
-        for j in range(k):
-            if pending[slots[j]] and (not ranked or rank[slots[j]] == r):
-                m += 1
-        if m == 0:
-            continue
-        group = np.empty(m, dtype=np.int64)  # indices into slots
-        m = 0
-        for j in range(k):
-            if pending[slots[j]] and (not ranked or rank[slots[j]] == r):
-                group[m] = j
-                m += 1
-        old_flat = np.empty((m, n_fired), dtype=np.int64)
-        old_strength = np.empty((m, n_fired))
-        reward, value_next = np.empty(m), np.empty(m)
-        taken_before, group_learner = np.empty(m), np.empty(m, dtype=np.int64)
-        for g in range(m):
-            c = slots[group[g]]
-            for f in range(n_fired):
-                old_flat[g, f] = flat[c, f]
-                old_strength[g, f] = strength[c, f]
-            reward[g] = collected[c]
-            taken_before[g] = exploration[c]
-            group_learner[g] = learner[c]
-            value_next[g] = _weighted_sum(critic, new_flat, new_strength, group[g])
-        delta = np.empty(m)
-        slot_update(
-            actor, critic, old_flat, old_strength, reward, gamma, group_learner, value_next,
-            taken_before, alpha, beta, delta,
-        )  # fmt: skip
-        bad = 0
-        for g in range(m):
-            if not math.isfinite(delta[g]):
-                failed_values[bad] = delta[g]
-                failed_slots[bad] = slots[group[g]]
-                bad += 1
-        if bad:
-            return -1 - bad
-        if not ranked:
-            break
+    bad = _close_ranked(slots, new_flat, new_strength, False, learner, rank, ranked, actor,
+                        critic, gamma, alpha, beta, flat, strength, exploration, pending,
+                        collected, failed_values, failed_slots)  # fmt: skip
+    if bad:
+        return -1 - bad
 
     u = np.empty(k)
     read(actor, new_flat, new_strength, out_lo, out_hi, True, u)
@@ -644,4 +737,5 @@ def compile_all() -> float:
     heading(x, f, f, f, i, i, c, i, 0, f, f, 0.0, f)
     decide(x, b, f, f, f, f, i, i, c, i, 0, f, f, f, f, 0.0, 0.0, 0.0, 0.0, True, i, False,
            i2, f2, f, b, f, f, f, i)  # fmt: skip
+    finish(b, i, i, False, f, f, f, 0.0, 0.0, i2, f2, f, b, f, f, i)
     return time.perf_counter() - start
