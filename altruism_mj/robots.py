@@ -119,6 +119,8 @@ class PlanarDriver:
         # the state columns command() reads and writes: each robot's yaw, and its x, y and yaw
         # servo commands (agents, 3)
         self._yaw_columns = self._ctrl_columns = None
+        self._scratch: dict[tuple[int, ...], tuple[np.ndarray, ...]] = {}  # command()'s
+        self._no_rows = np.zeros(0, dtype=np.int64)  # positions() of every row
         if hasattr(sim, "state_columns"):
             self._xy_columns = np.stack(
                 [sim.state_columns("qpos", self._x), sim.state_columns("qpos", self._y)], axis=-1
@@ -243,20 +245,69 @@ class PlanarDriver:
             self.apply(heading, speeds)
             return speeds
         commands, state = _planar_commands(), self.sim.state
-        turn, speeds = np.empty(heading.shape), np.empty(heading.shape)
-        commands.command_inputs(state, self._yaw_columns, heading, moving, speed, turn, speeds)
-        wrapped = np.exp(1j * turn)
-        turn_angle = np.arctan2(wrapped.imag, wrapped.real)  # np.angle's own arithmetic
+        rotation, turn_angle, cos_heading, sin_heading = self._command_buffers(heading.shape)
+        speeds = np.empty(heading.shape)  # returned: the caller may keep it
+        commands.command_inputs(state, self._yaw_columns, heading, moving, speed, rotation, speeds)
+        np.exp(rotation, out=rotation)
+        np.arctan2(rotation.imag, rotation.real, out=turn_angle)  # np.angle's own arithmetic
         commands.write_commands(
             state,
             self._ctrl_columns,
             self._yaw_columns,
             speeds,
-            np.cos(heading),
-            np.sin(heading),
+            np.cos(heading, out=cos_heading),
+            np.sin(heading, out=sin_heading),
             turn_angle,
         )
         return speeds
+
+    def _command_buffers(self, shape: tuple[int, ...]) -> tuple[np.ndarray, ...]:
+        """:meth:`command`'s scratch arrays for ``shape``, made once: the complex rotation,
+        the wrapped turn, the heading's cosine and sine."""
+        buffers = self._scratch.get(shape)
+        if buffers is None:
+            buffers = (np.empty(shape, np.complex128), *(np.empty(shape) for _ in range(3)))
+            self._scratch[shape] = buffers
+        return buffers
+
+    @property
+    def compiled_rows(self) -> bool:
+        """Whether the compiled accessors (:meth:`positions`, :meth:`park`,
+        :meth:`stop_outside`) can work on the state rows (not on the bench's caller-owned
+        rows)."""
+        return self._ctrl_columns is not None
+
+    def positions(self, ids: np.ndarray | None = None) -> np.ndarray:
+        """:meth:`xy` in one compiled call, the same numbers (where :attr:`compiled_rows`)."""
+        assert self._xy_columns is not None
+        every = ids is None
+        rows = self._no_rows if ids is None else ids
+        out = np.empty((self.sim.n_envs if ids is None else len(ids), *self._xy_columns.shape))
+        _planar_commands().positions(
+            self.sim.state, self._xy_columns, self.origin, rows, every, out
+        )
+        return out
+
+    def park(self, env: np.ndarray, agent: np.ndarray, spots: np.ndarray) -> None:
+        """``move_to(env, agent, spots[agent])`` and ``halt(env, agent)`` in one compiled call
+        (``spots`` (n_agents, 2)), the same writes (where :attr:`compiled_rows`)."""
+        assert self._velocity_columns is not None and self._ctrl_columns is not None
+        _planar_commands().park(
+            self.sim.state,
+            self._xy_columns,
+            self._velocity_columns,
+            self._ctrl_columns,
+            self.origin,
+            env,
+            agent,
+            spots,
+        )
+
+    def stop_outside(self, keep: np.ndarray) -> None:
+        """:meth:`stop` of every robot not in ``keep`` (n_envs, n_agents), one compiled call
+        (where :attr:`compiled_rows`)."""
+        assert self._ctrl_columns is not None
+        _planar_commands().stop_outside(self.sim.state, self._ctrl_columns, keep)
 
 
 @functools.cache

@@ -55,6 +55,40 @@ def test_the_compiled_commands_are_the_drivers_apply(core):
         commanded.sim.step()
 
 
+@pytest.mark.parametrize("core", [StagHuntBatch, RoomBatch])
+def test_the_compiled_positions_parking_and_stops_are_the_drivers(core):
+    """``positions`` reads what ``xy`` reads (every row and some rows); ``park`` and
+    ``stop_outside`` write the state rows ``move_to`` with ``halt`` and ``stop`` write."""
+    config = StagHuntConfig() if core is StagHuntBatch else RoomConfig()
+    rng = np.random.default_rng(1)
+    n, agents = 9, core.n_agents
+    numpy_rows, compiled_rows = core(n, config), core(n, config)
+    starts = numpy_rows.sample_starts(rng, n)
+    for env in (numpy_rows, compiled_rows):
+        env.reset(np.arange(n), starts)
+    for k in range(12):
+        heading = rng.uniform(-4.0, 4.0, (n, agents))
+        moving = rng.random((n, agents)) < 0.8
+        for env in (numpy_rows, compiled_rows):
+            env.driver.command(heading, moving, config.speed)
+            env.sim.step()
+        driver = compiled_rows.driver
+        ids = np.flatnonzero(rng.random(n) < 0.5)
+        assert same(driver.positions(), numpy_rows.driver.xy())
+        assert same(driver.positions(ids), numpy_rows.driver.xy(ids))
+        env_k = np.flatnonzero(rng.random(n) < 0.4)
+        agent_k = rng.integers(0, agents, len(env_k))
+        spots = rng.uniform(-1.0, 12.0, (agents, 2))
+        numpy_rows.driver.move_to(env_k, agent_k, spots[agent_k])
+        numpy_rows.driver.halt(env_k, agent_k)
+        driver.park(env_k, agent_k, spots)
+        keep = rng.random((n, agents)) < 0.7
+        e, a = (~keep).nonzero()
+        numpy_rows.driver.stop(e, a)
+        driver.stop_outside(keep)
+        assert same(numpy_rows.sim.state, compiled_rows.sim.state), k
+
+
 def _play_both(core, config, action, n: int, steps: int, seed: int):
     """``step`` on one batch and ``advance`` on another, the same actions, masks and resets;
     asserts after every step that the outcomes and the state rows are the same bytes."""

@@ -61,9 +61,17 @@ class PlanarLockstep(Lockstep):
         super().__init__(n_envs, config, model, nthread)
         _, driver = planar_robot(config.robot)
         self.driver = driver(self.sim, agents)  # point mass or diff drive: the same accessors
+        # a driver whose positions a kernel reads from the state rows (the planar driver)
+        self._compiled_rows = bool(getattr(self.driver, "compiled_rows", False))
 
     def agent_xy(self, ids: np.ndarray | None = None) -> np.ndarray:
-        """(n_envs, n_agents, 2) world x and y, m (rows ``ids`` only when given)."""
+        """(n_envs, n_agents, 2) world x and y, m (rows ``ids`` only when given).
+
+        A core with compiled kernels (``kernels = "numba"``) reads them in one compiled call
+        where its driver offers it (``positions``), the same numbers: a control step reads
+        them three or four times."""
+        if self._compiled_rows and getattr(self, "kernels", None) == "numba":
+            return self.driver.positions(ids)  # type: ignore[attr-defined]
         return self.driver.xy(ids)
 
     def agent_vel(self, ids: np.ndarray | None = None) -> np.ndarray:

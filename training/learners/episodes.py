@@ -1,4 +1,4 @@
-"""The trainers' episode bookkeeping as compiled kernels.
+"""The trainers' bookkeeping as compiled kernels: episode ends, and who decides.
 
 Why: at the hallway's batch of 16 races about one control step in six ends a race somewhere,
 and booking it in numpy (fancy-indexed writes of its outcome and length, the next episode,
@@ -9,7 +9,9 @@ loops give the same training bit for bit (``tests/test_fused_step.py``).
 
 The hierarchical trainer's runs play several games side by side, each game taking its run's
 next episode when it ends: :func:`end_games` books that, against the numpy bookkeeping it
-replaces (``hierarchical_trainer.end_games``, ``tests/test_fused_hierarchical.py``).
+replaces (``hierarchical_trainer.end_games``, ``tests/test_fused_hierarchical.py``), and
+:func:`deciding_slots` finds the agents whose HLP decides at a control step, which the numpy
+loop does in five calls.
 """
 
 from __future__ import annotations
@@ -103,8 +105,31 @@ def end_games(
     return ended, restarting, stopped
 
 
+@kernel
+def deciding_slots(
+    steps: np.ndarray,
+    decision_steps: int,
+    live: np.ndarray,
+    free: np.ndarray,
+    deciding: np.ndarray,
+) -> int:
+    """``deciding`` (n_envs * agents,): the agents ``free`` (n_envs, agents) to decide in the
+    ``live`` games at a decision (``steps`` a multiple of ``decision_steps``); returns how
+    many decide. The numpy loop's ``(live & due)[:, None] & free``, raveled."""
+    n_envs, agents = free.shape
+    count = 0
+    for e in range(n_envs):
+        due = live[e] and steps[e] % decision_steps == 0
+        for a in range(agents):
+            decides = due and free[e, a]
+            deciding[e * agents + a] = decides
+            count += 1 if decides else 0
+    return count
+
+
 def compile_all() -> None:
     """Compile (or load from the disk cache) the kernels for their signatures."""
     b, i = np.zeros(1, dtype=np.bool_), np.zeros(1, dtype=np.int64)
     end_episodes(b, b, b, i, 1, i, b.reshape(1, 1), i.reshape(1, 1), b, i)
     end_games(b, b, b, i, 1, i, i, i, b.reshape(1, 1), i.reshape(1, 1), b, i, i, i)
+    deciding_slots(i, 1, b, b.reshape(1, 1), b)

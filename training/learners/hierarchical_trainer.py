@@ -21,6 +21,7 @@ import time
 import typing
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
+from types import ModuleType
 from typing import Any, Generic, Protocol, TypeVar
 
 import numpy as np
@@ -239,20 +240,28 @@ def train_hierarchical(
     # and live.any() took 2.7 us a control step (numpy 2.4 on the 2-core VM), and
     # np.count_nonzero is numpy's cheapest "any" on a few dozen elements
     ids = np.arange(n_envs)
-    end_games_kernel = _end_games_kernel() if advance is not None else None
+    # the bookkeeping kernels (training.learners.episodes), where the learner is compiled
+    kernels = _bookkeeping_kernels() if advance is not None else None
     restart_buffers = tuple(np.empty(n_envs, dtype=np.int64) for _ in range(3))
+    deciding = np.zeros(n_envs * agents, dtype=bool)
 
     while len(ids):
         if noise_pos == NOISE_BLOCK:
             for r, rng in enumerate(streams):  # once per NOISE_BLOCK steps, not per step
                 noise[r] = rng.standard_normal((NOISE_BLOCK, per_run * agents))
             noise_pos = 0
-        due = env.steps % decision_steps == 0  # most steps, no game is at a decision
-        if np.count_nonzero(due):
-            deciding = (live & due)[:, None] & task.free(env)
-            if np.count_nonzero(deciding):
-                out = hlp.decide(task.observe(env), deciding.ravel(), noise[:, noise_pos].ravel())
+        if kernels is not None:  # who decides, in one compiled call
+            if kernels.deciding_slots(env.steps, decision_steps, live, task.free(env), deciding):
+                out = hlp.decide(task.observe(env), deciding, noise[:, noise_pos].ravel())
                 choice = task.choose(out)
+        else:
+            due = env.steps % decision_steps == 0  # most steps, no game is at a decision
+            if np.count_nonzero(due):
+                deciding = (live & due)[:, None] & task.free(env)
+                if np.count_nonzero(deciding):
+                    obs = task.observe(env)
+                    out = hlp.decide(obs, deciding.ravel(), noise[:, noise_pos].ravel())
+                    choice = task.choose(out)
         noise_pos += 1
         heading = task.heading(llps, env, choice)
         if advance is not None:
@@ -267,8 +276,8 @@ def train_hierarchical(
         if any_done:
             done = step.terminated | step.truncated
             hlp.finish(np.repeat(done, agents))
-            if end_games_kernel is not None:  # end_games in one compiled call: the same
-                ended, n_restart, stopped = end_games_kernel(
+            if kernels is not None:  # end_games in one compiled call: the same bookkeeping
+                ended, n_restart, stopped = kernels.end_games(
                     step.terminated,
                     step.truncated,
                     step.success,
@@ -341,11 +350,11 @@ def end_games(
     return len(finished), restart, runs_f[again], index[again], stopped
 
 
-def _end_games_kernel() -> Callable[..., tuple[int, int, bool]]:
-    """:func:`training.learners.episodes.end_games`, imported on first use (numba's import)."""
-    from training.learners.episodes import end_games as kernel
+def _bookkeeping_kernels() -> ModuleType:
+    """:mod:`training.learners.episodes`, imported on first use (numba's import is 0.3 s)."""
+    from training.learners import episodes
 
-    return kernel
+    return episodes
 
 
 Exp = TypeVar("Exp", bound=HierarchicalExperiment[Any, Any, Any])

@@ -325,8 +325,11 @@ class RoomBatch(PlanarLockstep):
         """Move robots (env[k], robot[k]) to their parking spots, at rest, commands off."""
         if not len(env):
             return
-        self.driver.move_to(env, robot, spots[robot])
-        self.driver.halt(env, robot)
+        if self._compiled_rows and self.kernels == "numba":  # one call, the same writes
+            self.driver.park(env, robot, spots)  # type: ignore[attr-defined]
+        else:
+            self.driver.move_to(env, robot, spots[robot])
+            self.driver.halt(env, robot)
         self.command_speed[env, robot] = 0.0
 
     def _may_touch(self, ids: np.ndarray, xy: np.ndarray) -> np.ndarray:
@@ -431,10 +434,13 @@ class RoomBatch(PlanarLockstep):
             speed = cfg.speed * moving
             self.driver.apply(np.asarray(heading, dtype=np.float64), speed)
         self.command_speed = speed
-        out = ~self.in_room  # robots that already left keep zero commands
-        if np.count_nonzero(out):  # numpy's cheapest "any" and indices on a few dozen cells
-            e, r = out.nonzero()
-            self.driver.stop(e, r)
+        if self._compiled_rows and self.kernels == "numba":  # robots that left: zero commands
+            self.driver.stop_outside(self.in_room)  # type: ignore[attr-defined]
+        else:
+            out = ~self.in_room  # robots that already left keep zero commands
+            if np.count_nonzero(out):  # numpy's cheapest "any" and indices on a few dozen cells
+                e, r = out.nonzero()
+                self.driver.stop(e, r)
         if len(ids):
             xy0 = self.agent_xy(ids)
             near = np.ones(len(ids), bool) if self.exact else self._may_touch(ids, xy0)
