@@ -7,13 +7,23 @@ magic indices. Games build their rules on top of it.
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Callable, Sequence
+from types import ModuleType
 
 import mujoco
 import mujoco.batch
 import numpy as np
 
 from altruism_mj.errors import ModelError
+
+
+@functools.cache
+def _batch_ids() -> ModuleType:
+    """:mod:`altruism_mj.batch_ids`, imported on first use (numba's import is 0.3 s)."""
+    from altruism_mj import batch_ids
+
+    return batch_ids
 
 
 class BatchedSim:
@@ -83,43 +93,65 @@ class BatchedSim:
 
         ``ids`` are sorted and unique, so all of them is passed as None: the batch then skips
         validating them, which costs more than stepping a few cheap simulations. Every
-        simulation steps through :meth:`stepper`, whose later calls skip ``Batch.step``'s
-        Python wrapper too (four of the hallway's seventeen Python-level calls a control step).
+        simulation steps through :meth:`stepper`, whose calls skip ``Batch.step``'s Python
+        wrapper (four of the hallway's seventeen Python-level calls a control step).
         """
         if ids is None or len(ids) == self.n_envs:
             self._step_every(self.substeps)
         elif len(ids):
-            self.batch.step(ids, nstep=self.substeps)
+            self.stepper(ids)(self.substeps)
 
     def stepper(self, ids: np.ndarray | None) -> Callable[[int], None]:
         """``step(nstep)``: ``batch.step(ids, nstep=nstep)``, the ids validated once.
 
         Why: ``Batch.step`` checks its ids in Python at every call (about 9 us, which is more
         than one physics step of a few of the room's simulations), and the room's near rooms
-        make ten single physics steps a control period with the same ids. The first call is
-        the public one, which validates them; the later ones call the batch's C step directly
-        (``Batch._b.step``, what ``Batch.step`` calls once its ids are valid) and raise the
-        batch's own ``SimulationError`` if a simulation failed. A mujoco whose ``Batch`` has
-        no such step gets the public call every time. ``ids`` sorted and unique, as for
-        :meth:`step`.
+        make ten single physics steps a control period with the same ids. The ids are checked
+        here once, in one compiled call (:mod:`altruism_mj.batch_ids`), and every call goes
+        to the batch's C step directly (``Batch._b.step``, what ``Batch.step`` calls once its
+        ids are valid), raising the batch's own ``SimulationError`` if a simulation failed.
+        Ids the check cannot vouch for (not integers, out of order, none) go through the public
+        call at every call, which validates them (and raises its own error), as does every
+        call where mujoco's ``Batch`` has no such step; all simulations (None) make their first
+        call the public one. ``ids`` sorted and unique, as for :meth:`step`.
         """
         batch = self.batch
-        ids32 = None if ids is None or len(ids) == self.n_envs else ids.astype(np.int32)
         raw = getattr(getattr(batch, "_b", None), "step", None)
         stage = int(mujoco.mjtStage.mjSTAGE_NONE)
-        validated = False
+        if ids is not None and len(ids) != self.n_envs:  # some of them
+            some = self._narrowed(ids)
+            if some is None or raw is None:
+                return functools.partial(batch.step, ids)  # step(nstep), checked every call
+
+            def step_some(nstep: int) -> None:
+                failed = raw(some, nstep, stage)
+                if failed:
+                    batch._check(some, failed)
+
+            return step_some
+        validated = False  # all of them: the first call public, the later ones direct
 
         def step(nstep: int) -> None:
             nonlocal validated
             if raw is None or not validated:
-                batch.step(ids32, nstep=nstep)
+                batch.step(None, nstep=nstep)
                 validated = True
                 return
-            failed = raw(ids32, nstep, stage)
+            failed = raw(None, nstep, stage)
             if failed:
-                batch._check(ids32, failed)
+                batch._check(None, failed)
 
         return step
+
+    def _narrowed(self, ids: np.ndarray) -> np.ndarray | None:
+        """``ids`` as the batch's int32 ids, checked in one compiled call; None where the
+        public ``Batch.step`` must check them (see :meth:`stepper`)."""
+        if not isinstance(ids, np.ndarray) or ids.ndim != 1 or ids.dtype.kind != "i":
+            return None
+        if not len(ids):
+            return None
+        out = np.empty(len(ids), dtype=np.int32)
+        return out if _batch_ids().narrow(ids, self.n_envs, out) else None
 
     def get_data(self, env: int) -> mujoco.MjData:
         """A full MjData of one simulation, for rendering or inspection (not for hot paths)."""

@@ -1,4 +1,6 @@
-"""The batched-physics layer: stepping some simulations repeatedly with the ids checked once."""
+"""The batched-physics layer: stepping some simulations repeatedly with the ids checked once
+(in one compiled call, :mod:`altruism_mj.batch_ids`), or by ``Batch.step`` where that check
+cannot vouch for them."""
 
 from __future__ import annotations
 
@@ -21,7 +23,17 @@ def _sims(n: int) -> tuple[BatchedSim, BatchedSim]:
     return a, b
 
 
-@pytest.mark.parametrize("ids", [None, np.array([1, 3, 4]), np.arange(6)])
+@pytest.mark.parametrize(
+    "ids",
+    [
+        None,
+        np.array([1, 3, 4]),
+        np.array([0, 5], dtype=np.int32),
+        np.array([2, 3], dtype=np.uint16),  # not vouched for: the public step every call
+        np.arange(6),
+    ],
+    ids=["all", "int64", "int32", "uint16", "arange"],
+)
 def test_a_stepper_steps_as_batch_step_does(ids):
     """Ten single physics steps through the stepper (the first public, the rest the batch's
     C step) leave every simulation's state as ten ``Batch.step`` calls do, bit for bit, and
@@ -38,10 +50,25 @@ def test_a_stepper_steps_as_batch_step_does(ids):
         assert (stepped.state[untouched] == fresh.state[untouched]).all()
 
 
-def test_a_stepper_refuses_bad_ids_at_its_first_call():
+@pytest.mark.parametrize(
+    ("ids", "message"),
+    [
+        (np.array([2, 1]), "sorted and unique"),
+        (np.array([1, 1]), "sorted and unique"),
+        (np.array([0, 3]), "in \\[0, 3\\), got 3"),
+        (np.array([-1, 2]), "in \\[0, 3\\), got -1"),
+    ],
+)
+def test_a_stepper_and_a_step_refuse_bad_ids_with_the_batchs_own_error(ids, message):
+    """Ids the compiled check refuses go to ``Batch.step``, whose error names the problem;
+    nothing is stepped."""
     sim, _ = _sims(3)
-    with pytest.raises(ValueError, match="sorted and unique"):
-        sim.stepper(np.array([2, 1]))(1)
+    before = sim.state.copy()
+    with pytest.raises(ValueError, match=message):
+        sim.stepper(ids)(1)
+    with pytest.raises(ValueError, match=message):
+        sim.step(ids)
+    assert sim.state.tobytes() == before.tobytes()
 
 
 @pytest.mark.parametrize("ids", [None, np.arange(6), np.array([0, 2, 5])])
