@@ -25,6 +25,7 @@ from training.games.room.learning import RoomExperiment
 from training.games.room.learning import task as room_task
 from training.games.stag_hunt.learning import StagHuntExperiment
 from training.games.stag_hunt.learning import task as stag_task
+from training.learners.episodes import deciding_slots
 from training.learners.episodes import end_games as end_games_kernel
 from training.learners.facl import TrainingDiverged
 from training.learners.fuzzy import FuzzyGrid
@@ -280,6 +281,26 @@ def test_the_compiled_episode_bookkeeping_is_the_numpy_one(per_run):
         stops += stopped
     assert reference["episode_steps"].all()  # every episode of every run was booked
     assert stops >= 1 and rounds > episodes // per_run
+
+
+@pytest.mark.parametrize("decision_steps", [1, 3])
+def test_the_compiled_deciding_slots_are_the_numpy_loops(decision_steps):
+    """Who decides: the agents free to, in live games at a decision, raveled slot by slot,
+    and how many, as the numpy loop's ``(live & due)[:, None] & free``."""
+    rng = np.random.default_rng(decision_steps)
+    n_envs, agents = 11, 3
+    deciding = np.ones(n_envs * agents, dtype=bool)  # every slot overwritten
+    counts = []
+    for _ in range(40):
+        steps = rng.integers(0, 9, n_envs)
+        live = rng.random(n_envs) < 0.8
+        free = rng.random((n_envs, agents)) < 0.6
+        count = deciding_slots(steps, decision_steps, live, free, deciding)
+        want = ((live & (steps % decision_steps == 0))[:, None] & free).ravel()
+        assert same(deciding, want)
+        assert count == np.count_nonzero(want)
+        counts.append(count)
+    assert 0 < max(counts) < n_envs * agents  # some decide, never all
 
 
 def _trained(task, kernels: str, episodes: int):
