@@ -16,6 +16,7 @@ import dataclasses
 import numpy as np
 import pytest
 
+from altruism_mj import planar_commands
 from altruism_mj.compiled_step import CompiledGameStep
 from altruism_mj.contract import PlanarAction
 from altruism_mj.games.room.core import RoomBatch, RoomConfig, door_heading
@@ -54,6 +55,22 @@ def test_the_compiled_commands_are_the_drivers_apply(core):
         assert same(applied.sim.state, commanded.sim.state), k
         applied.sim.step()
         commanded.sim.step()
+
+
+def test_the_commands_first_kernel_forms_numpys_complex_turn_bit_for_bit():
+    """``command_inputs`` writes ``1j * (heading - yaw)`` as numpy's complex multiplication
+    forms it, part by part and sign of zero included, so numpy's ``exp`` of it is the same."""
+    rng = np.random.default_rng(7)
+    special = [0.0, -0.0, np.inf, -np.inf, np.nan, np.pi, -np.pi, 1e300, -1e-300]
+    heading = np.concatenate([rng.uniform(-10.0, 10.0, 10**5), special]).reshape(-1, 1)
+    state, yaw_column = np.zeros((len(heading), 1)), np.zeros(1, dtype=np.int64)
+    rotation, speeds = np.empty(heading.shape, np.complex128), np.empty(heading.shape)
+    moving = np.ones(heading.shape, dtype=bool)
+    planar_commands.command_inputs(state, yaw_column, heading, moving, 1.0, rotation, speeds)
+    with np.errstate(invalid="ignore"):
+        want = 1j * (heading - 0.0)
+        assert want.tobytes() == rotation.tobytes()
+        assert np.exp(want).tobytes() == np.exp(rotation).tobytes()
 
 
 @pytest.mark.parametrize("core", [StagHuntBatch, RoomBatch])
