@@ -476,6 +476,23 @@ def heading(
 
 
 @inlined_kernel
+def _slots_where(mask: np.ndarray, also: np.ndarray) -> np.ndarray:
+    """The slots (ascending) where both ``mask`` and ``also`` hold: ``np.flatnonzero(mask &
+    also)``; pass one mask twice for one mask's slots."""
+    k = 0
+    for s in range(mask.shape[0]):
+        if mask[s] and also[s]:
+            k += 1
+    slots = np.empty(k, dtype=np.int64)
+    j = 0
+    for s in range(mask.shape[0]):
+        if mask[s] and also[s]:
+            slots[j] = s
+            j += 1
+    return slots
+
+
+@inlined_kernel
 def _close_ranked(
     slots: np.ndarray,
     new_flat: np.ndarray,
@@ -593,16 +610,8 @@ def finish(
     closed, or -(1 + m) when m TD errors were not finite (``failed_values[:m]`` and
     ``failed_slots[:m]``; nothing after the check is written)."""
     n_slots = ending.shape[0]
-    k = 0
-    for s in range(n_slots):
-        if ending[s] and pending[s]:
-            k += 1
-    slots = np.empty(k, dtype=np.int64)
-    j = 0
-    for s in range(n_slots):
-        if ending[s] and pending[s]:
-            slots[j] = s
-            j += 1
+    slots = _slots_where(ending, pending)
+    k = slots.shape[0]
     bad = _close_ranked(slots, flat, strength, True, learner, rank, ranked, actor, critic,
                         gamma, alpha, beta, flat, strength, exploration, pending, collected,
                         failed_values, failed_slots)  # fmt: skip
@@ -661,15 +670,8 @@ def decide(
     """
     n_slots = deciding.shape[0]
     n_in, n_fired = obs.shape[1], corner.shape[0]
-    k = 0
-    for s in range(n_slots):
-        k += 1 if deciding[s] else 0
-    slots = np.empty(k, dtype=np.int64)
-    j = 0
-    for s in range(n_slots):
-        if deciding[s]:
-            slots[j] = s
-            j += 1
+    slots = _slots_where(deciding, deciding)
+    k = slots.shape[0]
     x = np.empty((k, n_in))
     rows = np.empty(k, dtype=np.int64)
     for j in range(k):
