@@ -118,7 +118,9 @@ def test_a_game_registered_from_outside_is_benched(outside_game):
     for key in ("limit_steps_per_s", "naive_steps_per_s", "ratio_limit", "ratio_naive",
                 "paper_ga_cpu_hours", "paper_ga_wall_hours_64_cores"):  # fmt: skip
         assert row[key] is None, key
-    assert row["targets_met"] == {"ratio_limit": None, "ratio_naive": None}
+    assert row["targets_met"] == {
+        "ratio_limit": None, "ratio_naive": None, "ratio_limit_paired": None
+    }  # fmt: skip
     assert set(row["missing"]) == {"config", "limit", "naive", "paper"}
     table = bench.format_table(report)
     row_line = next(t for t in table.splitlines() if t.startswith(f"{outside_game} "))
@@ -163,9 +165,38 @@ def test_a_game_a_worker_cannot_find_is_reported_not_skipped(outside_game):
     assert f"cannot find game '{COPY}'" in row["missing"]["training"]
 
 
+def test_the_paired_bench_brackets_each_training_with_limit_windows(outside_game):
+    """``paired`` rounds: rounds + 1 limit windows and rounds trainings on the same worker
+    processes, each round's ratio its training over the mean of the windows around it, and
+    the median reported; a game without a bench scene says why it has none."""
+    from training import bench
+
+    report = bench.run_bench(
+        ["hallway", outside_game], None, 0.2, 1, say=lambda s: None, compile_time=False,
+        paired=2,
+    )  # fmt: skip
+    row = report["games"]["hallway"]
+    pairs = row["paired"]
+    assert pairs["rounds"] == 2 and report["settings"]["paired"] == 2
+    limits, trainings = pairs["limit_steps_per_s"], pairs["train_steps_per_s"]
+    assert len(limits) == 3 and len(trainings) == 2
+    assert all(np.isfinite(x) and x > 0 for x in (*limits, *trainings))
+    expected = [t / ((limits[k] + limits[k + 1]) / 2) for k, t in enumerate(trainings)]
+    assert pairs["ratios"] == pytest.approx(expected, rel=1e-12)
+    assert row["ratio_limit_paired"] == pytest.approx(np.median(expected), rel=1e-12)
+    assert row["targets_met"]["ratio_limit_paired"] == (row["ratio_limit_paired"] >= 0.5)
+    assert pairs["episodes_per_run"] == max(1, round(row["train_episodes_per_run"] / 2))
+    table = bench.format_table(report)
+    assert "hallway: paired, 2 rounds: training / limit" in table
+    outside = report["games"][outside_game]
+    assert outside["paired"] is None and "no bench scene" in outside["missing"]["paired"]
+
+
 def test_bench_refuses_bad_arguments():
     result = run_cli("bench", "--games", "hallway", "--seconds", "0")
     assert result.returncode == 2 and "--seconds" in result.stderr
+    result = run_cli("bench", "--games", "hallway", "--paired", "-1")
+    assert result.returncode == 2 and "--paired" in result.stderr
     result = run_cli("bench", "--games", "nosuchgame", "--seconds", "1")
     assert result.returncode == 2 and "nosuchgame" in result.stderr
 

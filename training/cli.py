@@ -263,6 +263,15 @@ def build_parser() -> argparse.ArgumentParser:
         " 'numba numpy' times both in this run); the first one feeds the ratios",
     )
     p.add_argument(
+        "--paired",
+        type=int,
+        default=0,
+        metavar="ROUNDS",
+        help="also measure training / limit in ROUNDS rounds of adjacent windows on the same "
+        "processes (a limit window, a training, ..., a limit window) and report their median:"
+        " steadier on a host whose speed swings (default: 0, off)",
+    )
+    p.add_argument(
         "--no-compile-time",
         dest="compile_time",
         action="store_false",

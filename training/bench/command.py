@@ -27,6 +27,7 @@ from training.bench.game import (
     shipped_config,
 )
 from training.bench.limit import physics_limit
+from training.bench.paired import paired_ratios
 from training.bench.report import (
     NO_PROJECTION,
     TARGET_RATIO_LIMIT,
@@ -64,10 +65,12 @@ def bench_one(
     workers: int,
     say: Say = print,
     kernels: list[str] | None = None,
+    paired: int = 0,
 ) -> dict[str, Any]:
     """One game's row: limit, training, naive, ratios and projection; ``missing`` says why
     a part is None. With ``kernels``, the training is timed with each backend in turn; the
-    first one is the row's training (its ratios and projection)."""
+    first one is the row's training (its ratios and projection). With ``paired`` rounds, also
+    training / limit from adjacent windows (:mod:`training.bench.paired`)."""
     name, missing = game.name, {}
     exp, quick_path = read_experiment(game, "quick", quick_config)
     if exp is None:
@@ -110,6 +113,9 @@ def bench_one(
                 by_kernels.setdefault(str(backend), []).append(timed["steps_per_s"])
         except GameUnreachable as exc:
             missing["training"] = f"training not measured: {exc}"
+    pairs = None
+    if paired:
+        pairs = _paired(game, exp, batch, seconds, workers, paired, trained, missing, say)
     naive = None
     if game.naive is None:
         missing["naive"] = f"no naive baseline ({NAIVE_PACKAGE}.{name})"
@@ -137,6 +143,11 @@ def bench_one(
         "naive_steps_per_s_per_worker": naive["per_worker"] if naive else None,
     }
     row.update(ratios(row["limit_steps_per_s"], row["train_steps_per_s"], row["naive_steps_per_s"]))
+    row["paired"] = pairs
+    row["ratio_limit_paired"] = pairs["median"] if pairs else None
+    row["targets_met"]["ratio_limit_paired"] = (
+        None if pairs is None else pairs["median"] >= TARGET_RATIO_LIMIT
+    )
     period = row["batch_per_control_period"]
     row["ratio_batch_per_control_period"] = (
         None if trained is None or not period else row["train_steps_per_s"] / period
@@ -157,6 +168,32 @@ def bench_one(
     return row
 
 
+def _paired(
+    game: BenchGame,
+    exp: Any,
+    batch: int,
+    seconds: float,
+    workers: int,
+    rounds: int,
+    trained: dict[str, Any] | None,
+    missing: dict[str, str],
+    say: Say,
+) -> dict[str, Any] | None:
+    """The paired rounds of ``game`` (None, with the reason in ``missing``, where its scene or
+    its training is missing): trainings half as long as the main one, between limit windows
+    of a quarter of ``seconds``."""
+    if game.scene is None or trained is None:
+        missing["paired"] = "paired rounds not measured: no bench scene or no training"
+        return None
+    say(f"{game.name}: {rounds} paired rounds of limit and training on {workers} process(es) ...")
+    episodes = max(1, round(trained["episodes_per_run"] / 2))
+    try:
+        return paired_ratios(game.learning, exp, batch, episodes, seconds / 4, rounds, workers)
+    except GameUnreachable as exc:
+        missing["paired"] = f"paired rounds not measured: {exc}"
+        return None
+
+
 def run_bench(
     games: list[str] | None,
     batch: int | None,
@@ -167,6 +204,7 @@ def run_bench(
     say: Say = print,
     kernels: list[str] | None = None,
     compile_time: bool = True,
+    paired: int = 0,
 ) -> dict[str, Any]:
     """Bench ``games`` (default: every registered game) and return the report, with the
     kernels' first-call compile time (cold and warm cache; about 10 s to measure) unless
@@ -183,7 +221,7 @@ def run_bench(
     workers = workers or machine["cores"] or 1
     report: dict[str, Any] = {
         "machine": machine,
-        "settings": {"seconds": seconds, "workers": workers, "batch": batch},
+        "settings": {"seconds": seconds, "workers": workers, "batch": batch, "paired": paired},
         "targets": {"ratio_limit": TARGET_RATIO_LIMIT, "ratio_naive": TARGET_RATIO_NAIVE},
         "games": {},
         "skipped": {},  # kept for readers of older reports: every game is benched now
@@ -202,6 +240,7 @@ def run_bench(
             workers,
             say,
             kernels,
+            paired,
         )
     machine["load_average_after"] = load_average()
     return report
@@ -224,6 +263,9 @@ def bench_command(args: argparse.Namespace) -> int:
         raise ConfigError(f"--batch must be at least 1, got {args.batch}")
     if args.workers is not None and args.workers < 1:
         raise ConfigError(f"--workers must be at least 1, got {args.workers}")
+    paired = getattr(args, "paired", 0)
+    if paired < 0:
+        raise ConfigError(f"--paired must be 0 (off) or a number of rounds, got {paired}")
     report = run_bench(
         args.games,
         args.batch,
@@ -234,6 +276,7 @@ def bench_command(args: argparse.Namespace) -> int:
         say=lambda s: print(s, file=sys.stderr, flush=True),
         kernels=getattr(args, "kernels", None),
         compile_time=getattr(args, "compile_time", True),
+        paired=paired,
     )
     print(format_table(report))
     if args.json:

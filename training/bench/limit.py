@@ -28,6 +28,9 @@ import numpy as np
 from altruism_mj.bench_scene import BenchScene
 from training.bench.timing import time_calls
 
+#: the limit's simulations per thread
+SIMS_PER_THREAD = 64
+
 
 def _rate(call: Callable[[], Any], steps_per_call: int, seconds: float) -> float:
     """Steps per second of ``call`` over about ``seconds`` (after one warm-up call)."""
@@ -35,10 +38,12 @@ def _rate(call: Callable[[], Any], steps_per_call: int, seconds: float) -> float
     return calls * steps_per_call / elapsed
 
 
-def batch_per_control_period(scene: BenchScene, n_envs: int, seconds: float, seed: int) -> float:
+def batch_window_rate(
+    scene: BenchScene, n_envs: int, steps_per_call: int, seconds: float, seed: int
+) -> float:
     """Physics steps per second of one one-thread ``Batch`` of ``n_envs`` simulations stepping
-    one control period (``substeps``) per call: one training process's ceiling. The bench runs
-    one per worker, each in its own process (:mod:`training.bench.workers`)."""
+    ``steps_per_call`` steps per call over the limit's window (about 100 steps from the starts:
+    the start rows are written back every ``100 // steps_per_call`` calls)."""
     import mujoco
     import mujoco.batch
 
@@ -46,17 +51,32 @@ def batch_per_control_period(scene: BenchScene, n_envs: int, seconds: float, see
     sims.reset()
     scene.randomize(sims.bind("qpos"), sims.bind("ctrl"), np.random.default_rng(seed))
     sims.forward()
-    substeps, start = scene.substeps, sims.state.copy()
-    periods = max(1, 100 // substeps)  # the limit's window: about 100 steps from the starts
+    start = sims.state.copy()
+    calls_per_window = max(1, 100 // steps_per_call)
     calls = [0]
 
-    def period() -> None:
-        if calls[0] % periods == 0:
+    def window_call() -> None:
+        if calls[0] % calls_per_window == 0:
             sims.state[:] = start
-        sims.step(None, substeps)
+        sims.step(None, steps_per_call)
         calls[0] += 1
 
-    return _rate(period, n_envs * substeps, seconds)
+    return _rate(window_call, n_envs * steps_per_call, seconds)
+
+
+def batch_per_control_period(scene: BenchScene, n_envs: int, seconds: float, seed: int) -> float:
+    """Physics steps per second of one one-thread ``Batch`` of ``n_envs`` simulations stepping
+    one control period (``substeps``) per call: one training process's ceiling. The bench runs
+    one per worker, each in its own process (:mod:`training.bench.workers`)."""
+    return batch_window_rate(scene, n_envs, scene.substeps, seconds, seed)
+
+
+def process_limit(scene: BenchScene, seconds: float, seed: int) -> float:
+    """The limit's ``Batch`` measured in one process on one thread: 64 simulations, whole
+    control periods of about 100 steps a call. The paired bench (:mod:`training.bench.paired`)
+    runs one in each worker process, between that worker's trainings."""
+    nstep = scene.substeps * max(1, 100 // scene.substeps)
+    return batch_window_rate(scene, SIMS_PER_THREAD, nstep, seconds, seed)
 
 
 def physics_limit(
@@ -74,7 +94,7 @@ def physics_limit(
 
     model, substeps, randomize = scene.model, scene.substeps, scene.randomize
     rng = np.random.default_rng(0)
-    nsim = 64 * threads
+    nsim = SIMS_PER_THREAD * threads
     nstep = substeps * max(1, 100 // substeps)  # whole control periods, about 100 steps a call
 
     sims = mujoco.batch.Batch(model, nsim, nthread=threads, persistent=True)

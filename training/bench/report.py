@@ -147,8 +147,8 @@ def format_table(report: dict[str, Any]) -> str:
         "physics steps per second; training and naive summed over the workers",
         "",
         f"{'game':10} {'batch':>5} {'workers':>7} {'limit':>10} {'training':>10} {'naive':>10} "
-        f"{'train/limit':>11} {'train/naive':>11} {'paper GA CPU-h':>14} {'wall, 64 cores':>14} "
-        f"{'Batch@period':>12} {'train/it':>8}",
+        f"{'train/limit':>11} {'paired':>6} {'train/naive':>11} {'paper GA CPU-h':>14} "
+        f"{'wall, 64 cores':>14} {'Batch@period':>12} {'train/it':>8}",
     ]
     for name, g in report["games"].items():
         met = g["targets_met"]
@@ -167,7 +167,7 @@ def format_table(report: dict[str, Any]) -> str:
         lines.append(
             f"{name:10} {g['batch']:>5} {g['workers']:>7} {_si(g['limit_steps_per_s']):>10} "
             f"{_si(g['train_steps_per_s']):>10} {_si(g['naive_steps_per_s']):>10} "
-            f"{rl} {rn:>11} "
+            f"{rl} {_ratio(g.get('ratio_limit_paired')):>6} {rn:>11} "
             f"{'-' if cpu_h is None else f'{cpu_h:,.0f}':>14} "
             f"{'-' if wall is None else f'{wall:,.1f} h':>14} "
             f"{_si(g.get('batch_per_control_period')):>12} "
@@ -178,6 +178,7 @@ def format_table(report: dict[str, Any]) -> str:
         "process per worker, over the limit's ~100 steps from the starts; train/it: training / "
         "that (the physics of a training's own states costs more or less than the scene's)"
     )
+    lines.extend(_paired_lines(report))
     lines.extend(_kernel_lines(report))
     for name, g in report["games"].items():
         if g.get("ratio_naive_bound") is not None:
@@ -191,6 +192,28 @@ def format_table(report: dict[str, Any]) -> str:
     for name, why in report.get("skipped", {}).items():
         lines.append(f"{name:10} skipped: {why}")
     return "\n".join(lines)
+
+
+def _paired_lines(report: dict[str, Any]) -> list[str]:
+    """Each paired game's rounds: every round's training / limit, the limit windows' range."""
+    lines = []
+    for name, g in report["games"].items():
+        pairs = g.get("paired")
+        if not pairs:
+            continue
+        limits = pairs["limit_steps_per_s"]
+        lines.append(
+            f"{name}: paired, {pairs['rounds']} rounds: training / limit "
+            f"{', '.join(f'{r:.2f}' for r in pairs['ratios'])} (median {pairs['median']:.2f});"
+            f" the limit's windows {_si(min(limits))} to {_si(max(limits))}"
+        )
+    if lines:
+        lines.insert(
+            0,
+            "paired: the median over rounds of a training / the limit windows just before and "
+            "after it, on the same worker processes (one-thread Batch each)",
+        )
+    return lines
 
 
 def _kernel_lines(report: dict[str, Any]) -> list[str]:

@@ -86,7 +86,7 @@ def unsendable(exp: Any) -> str | None:
     return None
 
 
-def _pickled(learning: GameLearning) -> bytes | None:
+def pickled_entry(learning: GameLearning) -> bytes | None:
     """The learning entry for the workers, or None when it does not pickle (a closure)."""
     try:
         return pickle.dumps(learning)
@@ -126,6 +126,9 @@ def _worker(job: dict[str, Any], barrier: Any, results: Any) -> None:
             barrier.wait()
             rate = batch_per_control_period(scene, job["n_envs"], job["seconds"], job["seed"])
             results.put({"steps_per_s": rate})
+        elif job["kind"] == "paired":
+            learning = _learning(job["game"], job["entry"])
+            results.put(_paired_rounds(learning, job, barrier))
         elif job["kind"] == "naive":
             module = import_module(job["naive"])
             barrier.wait()
@@ -143,6 +146,34 @@ def _worker(job: dict[str, Any], barrier: Any, results: Any) -> None:
     except BaseException as exc:  # reported by the parent, which then fails the bench
         barrier.abort()
         results.put({"error": f"{type(exc).__name__}: {exc}"})
+
+
+def _paired_rounds(learning: GameLearning, job: dict[str, Any], barrier: Any) -> dict[str, Any]:
+    """A paired worker's measurements: the limit's ``Batch`` on this process's one thread
+    (:func:`~training.bench.limit.process_limit`), then a training, ``rounds`` times, then the
+    limit once more, every worker at each step together (the barrier), so that each training is
+    bracketed by two limit windows taken on the same cores just before and just after it."""
+    from training.bench.game import find_bench_scene
+    from training.bench.limit import process_limit
+
+    exp, rounds, window = job["exp"], job["rounds"], job["limit_seconds"]
+    bench_scene = find_bench_scene(job["game"])
+    if bench_scene is None:
+        raise GameUnreachable(f"a worker process cannot find game '{job['game']}'")
+    scene = bench_scene(exp.game)
+    prepare(learning, replace(exp, train=replace(exp.train, threads=1)))
+    limits: list[float] = []
+    trainings: list[float] = []
+    for r in range(rounds + 1):
+        barrier.wait()
+        limits.append(process_limit(scene, window, job["seed"]))
+        if r == rounds:
+            break
+        barrier.wait()
+        seed = job["seed"] + r * job["workers"]  # a new training each round, none shared
+        sample = train_sample(learning, exp, job["batch"], job["episodes"], seed)
+        trainings.append(sample.physics_steps / sample.seconds)
+    return {"limit": limits, "train": trainings}
 
 
 def run_parallel(jobs: list[dict[str, Any]]) -> list[dict[str, Any]]:
@@ -200,7 +231,7 @@ def training_throughput(
 ) -> dict[str, Any]:
     """Steady-state training throughput of ``workers`` processes, one batch each, summed."""
     episodes = calibrate(learning, exp, batch, seconds)
-    entry = _pickled(learning)
+    entry = pickled_entry(learning)
     jobs = [
         {"kind": "train", "game": learning.name, "entry": entry, "exp": exp, "batch": batch,
          "episodes": episodes, "seed": w}
