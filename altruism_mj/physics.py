@@ -18,6 +18,15 @@ import numpy as np
 from altruism_mj.errors import ModelError
 
 
+def _mask_error(ids: np.ndarray) -> ValueError:
+    """Boolean ids are refused: ``Batch.step`` would take them silently (mujoco 4.2.0), and a
+    mask of every simulation's length would read as all of them."""
+    return ValueError(
+        "BatchedSim steps simulation ids (sorted, unique integers), got a boolean mask of "
+        f"{len(ids)}: pass np.flatnonzero(mask)"
+    )
+
+
 @functools.cache
 def _batch_ids() -> ModuleType:
     """:mod:`altruism_mj.batch_ids`, imported on first use (numba's import is 0.3 s)."""
@@ -96,10 +105,19 @@ class BatchedSim:
         simulation steps through :meth:`stepper`, whose calls skip ``Batch.step``'s Python
         wrapper (four of the hallway's seventeen Python-level calls a control step).
         """
-        if ids is None or len(ids) == self.n_envs:
+        if ids is None:
+            self._step_every(self.substeps)
+            return
+        try:  # no call on the hot path: an attribute read
+            mask = ids.dtype.kind == "b"
+        except AttributeError:  # a list or tuple of ids
+            mask = False
+        if mask:
+            raise _mask_error(ids)
+        if len(ids) == self.n_envs:
             self._step_every(self.substeps)
         elif len(ids):
-            self.stepper(ids)(self.substeps)
+            self._stepper(ids)(self.substeps)
 
     def stepper(self, ids: np.ndarray | None) -> Callable[[int], None]:
         """``step(nstep)``: ``batch.step(ids, nstep=nstep)``, the ids validated once.
@@ -115,6 +133,12 @@ class BatchedSim:
         call where mujoco's ``Batch`` has no such step; all simulations (None) make their first
         call the public one. ``ids`` sorted and unique, as for :meth:`step`.
         """
+        if ids is not None and np.asarray(ids).dtype.kind == "b":
+            raise _mask_error(ids)
+        return self._stepper(ids)
+
+    def _stepper(self, ids: np.ndarray | None) -> Callable[[int], None]:
+        """:meth:`stepper` for ids already known not to be a mask."""
         batch = self.batch
         raw = getattr(getattr(batch, "_b", None), "step", None)
         stage = int(mujoco.mjtStage.mjSTAGE_NONE)

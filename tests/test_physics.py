@@ -83,3 +83,19 @@ def test_control_steps_step_as_batch_step_does(ids):
         reference.batch.step(None if ids is None or len(ids) == 6 else ids, nstep=3)
     assert stepped.state.tobytes() == reference.state.tobytes()
     assert not (stepped.state == BatchedSim(model, 6, substeps=3).state).all()  # it moved
+
+
+@pytest.mark.parametrize(
+    "mask", [np.ones(3, dtype=bool), np.array([True, False, True])], ids=["every", "some"]
+)
+def test_a_boolean_mask_is_refused_not_read_as_ids(mask):
+    """A mask where ids are due is refused with a one-line error that says what to pass:
+    ``Batch.step`` takes one silently, and one of every simulation's length read as all of
+    them. Nothing is stepped."""
+    sim, _ = _sims(3)
+    before = sim.state.copy()
+    with pytest.raises(ValueError, match=r"boolean mask of 3: pass np\.flatnonzero"):
+        sim.step(mask)
+    with pytest.raises(ValueError, match=r"boolean mask of 3: pass np\.flatnonzero"):
+        sim.stepper(mask)
+    assert sim.state.tobytes() == before.tobytes()
