@@ -117,7 +117,7 @@ class BatchedSim:
         if len(ids) == self.n_envs:
             self._step_every(self.substeps)
         elif len(ids):
-            self._stepper(ids)(self.substeps)
+            self.stepper(ids)(self.substeps)
 
     def stepper(self, ids: np.ndarray | None) -> Callable[[int], None]:
         """``step(nstep)``: ``batch.step(ids, nstep=nstep)``, the ids validated once.
@@ -133,12 +133,12 @@ class BatchedSim:
         call where mujoco's ``Batch`` has no such step; all simulations (None) make their first
         call the public one. ``ids`` sorted and unique, as for :meth:`step`.
         """
-        if ids is not None and np.asarray(ids).dtype.kind == "b":
-            raise _mask_error(ids)
-        return self._stepper(ids)
-
-    def _stepper(self, ids: np.ndarray | None) -> Callable[[int], None]:
-        """:meth:`stepper` for ids already known not to be a mask."""
+        try:  # as in step: an attribute read, no call (the room asks once a near period)
+            mask = ids.dtype.kind == "b"  # type: ignore[union-attr]
+        except AttributeError:  # None, or a list or tuple of ids
+            mask = False
+        if mask:
+            raise _mask_error(ids)  # type: ignore[arg-type]
         batch = self.batch
         raw = getattr(getattr(batch, "_b", None), "step", None)
         stage = int(mujoco.mjtStage.mjSTAGE_NONE)
