@@ -2,8 +2,8 @@
 
 Why: the bench's ``ratio_limit`` divides a training's mean rate over its whole run by the best
 window of the limit, measured before it in another process. On a shared host whose speed swings
-by tens of percent over seconds (this project's 2-core VMs: the room's one-thread limit read
-103 k to 169 k steps/s in successive half-second windows, 2026-12-24), that ratio moves by up
+by tens of percent over seconds (this project's 2-core VMs: in one paired run of 2026-12-24,
+the hallway's six limit windows of 2.5 s read 498 k to 805 k steps/s), that ratio moves by up
 to 0.4 between adjacent runs and says more about the host than about the trainer.
 
 Here each worker process alternates the limit's ``Batch`` on its one thread
