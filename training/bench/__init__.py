@@ -14,6 +14,10 @@ For every registered game, in one run on one machine (issue 9), in physics steps
 - **naive**: the straightforward first implementation in ``training.bench.naive.<game>`` (one
   environment at a time, dense over all K^n rules), on ``--workers`` processes at once; the sum;
 - the ratios training / limit and training / naive, against the issue's targets (0.5 and 20);
+- with ``--paired ROUNDS``, training / limit from windows adjacent in time on the same worker
+  processes (:mod:`~training.bench.paired`): a limit window, a training, ..., a limit window;
+  the median of the rounds' ratios, steadier than the one long training against the limit's
+  best earlier window on a host whose speed swings;
 - a **paper-scale projection** (:mod:`~training.bench.report`): the trainer measured again at
   the paper config's physics and batch, and the CPU-hours of the paper-scale GA (SPEC 2) at
   that throughput, with its wall time on 64 cores.
