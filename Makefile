@@ -76,8 +76,10 @@ gallery: setup
 	$(BIN)/altruism-mj render $(GALLERY)/room --size 640x360 --fps 24 --speed 4 --camera angled \
 	  --out $(GALLERY)/room/gallery.mp4 --gif media/gallery/room.gif
 
+# --paired 5: training / limit also from adjacent windows, steadier on a shared host (five
+# rounds of a 2.5 s limit window and a ~5 s training at the default 10 s: ~40 s more a game)
 bench: setup
-	$(BIN)/altruism-mj bench --json runs/bench.json
+	$(BIN)/altruism-mj bench --paired 5 --json runs/bench.json
 
 # torch==2.13.0 first: that pin takes the CPU build kept on this machine's disk, where a plain
 # 'torch' (asked for by stable-baselines3) would download a CUDA build of several GB
