@@ -18,6 +18,7 @@ from typing import Any
 
 import numpy as np
 
+from altruism_mj.bench_scene import BenchScene
 from altruism_mj.errors import ConfigError
 from training.games import GameLearning, get_game
 
@@ -116,13 +117,9 @@ def _worker(job: dict[str, Any], barrier: Any, results: Any) -> None:
     try:
         exp = job["exp"]
         if job["kind"] == "batch_period":
-            from training.bench.game import find_bench_scene
             from training.bench.limit import batch_per_control_period
 
-            bench_scene = find_bench_scene(job["game"])
-            if bench_scene is None:
-                raise GameUnreachable(f"a worker process cannot find game '{job['game']}'")
-            scene = bench_scene(exp.game)
+            scene = _scene(job)
             barrier.wait()
             rate = batch_per_control_period(scene, job["n_envs"], job["seconds"], job["seed"])
             results.put({"steps_per_s": rate})
@@ -148,19 +145,26 @@ def _worker(job: dict[str, Any], barrier: Any, results: Any) -> None:
         results.put({"error": f"{type(exc).__name__}: {exc}"})
 
 
+def _scene(job: dict[str, Any]) -> BenchScene:
+    """The bench scene of the job's game at its experiment's game config, found in this
+    worker process by the game's name."""
+    from training.bench.game import find_bench_scene
+
+    bench_scene = find_bench_scene(job["game"])
+    if bench_scene is None:
+        raise GameUnreachable(f"a worker process cannot find game '{job['game']}'")
+    return bench_scene(job["exp"].game)
+
+
 def _paired_rounds(learning: GameLearning, job: dict[str, Any], barrier: Any) -> dict[str, Any]:
     """A paired worker's measurements: the limit's ``Batch`` on this process's one thread
     (:func:`~training.bench.limit.process_limit`), then a training, ``rounds`` times, then the
     limit once more, every worker at each step together (the barrier), so that each training is
     bracketed by two limit windows taken on the same cores just before and just after it."""
-    from training.bench.game import find_bench_scene
     from training.bench.limit import process_limit
 
     exp, rounds, window = job["exp"], job["rounds"], job["limit_seconds"]
-    bench_scene = find_bench_scene(job["game"])
-    if bench_scene is None:
-        raise GameUnreachable(f"a worker process cannot find game '{job['game']}'")
-    scene = bench_scene(exp.game)
+    scene = _scene(job)
     prepare(learning, replace(exp, train=replace(exp.train, threads=1)))
     limits: list[float] = []
     trainings: list[float] = []
