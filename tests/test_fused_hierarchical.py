@@ -129,6 +129,8 @@ def _play_both(core, config, action, n: int, steps: int, seed: int):
         for name in ("reward", "terminated", "truncated", "success"):
             assert same(getattr(step, name), getattr(advanced.last_step, name)), (k, name)
         assert same(stepped.sim.state, advanced.sim.state), k
+        # the positions a compiled step keeps are the ones the state rows hold
+        assert same(advanced.positions_now(), stepped.agent_xy()), k
         done = np.flatnonzero(step.terminated | step.truncated)
         assert ended == len(done)
         ended_games += len(done)
@@ -136,6 +138,7 @@ def _play_both(core, config, action, n: int, steps: int, seed: int):
             for env in (stepped, advanced):
                 env.reset(done, starts[used : used + len(done)])
             used += len(done)
+            assert same(advanced.positions_now(), stepped.agent_xy()), k
         live = rng.random(n) < 0.85
     return ended_games, advanced
 

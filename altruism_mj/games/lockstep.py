@@ -50,6 +50,10 @@ class Lockstep:
 class PlanarLockstep(Lockstep):
     """A lockstep batch of planar robots, driven through the driver of ``config.robot``."""
 
+    #: whether, with compiled kernels, every step and reset of this core drops the kept
+    #: positions (:meth:`forget_positions`), so that :meth:`positions_now` may keep a read
+    keeps_positions = False
+
     def __init__(
         self,
         n_envs: int,
@@ -63,6 +67,7 @@ class PlanarLockstep(Lockstep):
         self.driver = driver(self.sim, agents)  # point mass or diff drive: the same accessors
         # a driver whose positions a kernel reads from the state rows (the planar driver)
         self._compiled_rows = bool(getattr(self.driver, "compiled_rows", False))
+        self._positions_kept: np.ndarray | None = None  # positions_now()'s, where kept
 
     def agent_xy(self, ids: np.ndarray | None = None) -> np.ndarray:
         """(n_envs, n_agents, 2) world x and y, m (rows ``ids`` only when given).
@@ -73,6 +78,38 @@ class PlanarLockstep(Lockstep):
         if self._compiled_rows and getattr(self, "kernels", None) == "numba":
             return self.driver.positions(ids)  # type: ignore[attr-defined]
         return self.driver.xy(ids)
+
+    def positions_now(self) -> np.ndarray:
+        """:meth:`agent_xy` of every environment, without reading them again where the last
+        compiled step left them (:meth:`keep_positions`).
+
+        Why: a hierarchical control step reads the positions before its physics three times
+        (the LLPs' headings, the rules' start, the HLPs' inputs at decisions), and a compiled
+        step reads the positions after it anyway. A core that :attr:`keeps_positions` keeps
+        what it read here too, until its next step or reset. Treat the array as read-only; a
+        caller
+        that writes the state rows some other way (the driver's ``place`` or ``set_pose``)
+        calls :meth:`forget_positions` first."""
+        kept = self._positions_kept
+        if kept is None:
+            kept = self.agent_xy()
+            if self.keeps_positions and getattr(self, "kernels", None) == "numba":
+                self._positions_kept = kept  # until the next step or reset
+        return kept
+
+    def keep_positions(self, xy: np.ndarray) -> None:
+        """Keep ``xy`` (n_envs, n_agents, 2), the positions a compiled step just read from the
+        state rows, for :meth:`positions_now`."""
+        self._positions_kept = xy
+
+    def forget_positions(self) -> None:
+        """Drop the kept positions: every step and reset but the compiled one calls this."""
+        self._positions_kept = None
+
+    def clear(self, ids: np.ndarray) -> None:
+        """:meth:`Lockstep.clear`, the kept positions dropped."""
+        self.forget_positions()
+        super().clear(ids)
 
     def agent_vel(self, ids: np.ndarray | None = None) -> np.ndarray:
         """(n_envs, n_agents, 2) world-frame velocity, m/s (rows ``ids`` only when given)."""

@@ -236,19 +236,16 @@ class LowLevelPolicies:
     def heading(self, which: np.ndarray, xy: np.ndarray) -> np.ndarray:
         """Greedy heading of LLP ``which`` (...,) at positions ``xy`` (..., 2), rad."""
         if self.kernels == "numba":  # every control step: a few calls, the kernel writing out
-            rows = np.asarray(which, dtype=np.int64)
+            rows = np.ascontiguousarray(which, dtype=np.int64)
             out = np.empty(rows.shape)
-            points = np.asarray(xy, dtype=np.float64).reshape(-1, 2)
-            actor = self.actor.reshape(-1)
-            _learner_kernels().heading(
-                points,
+            _learner_kernels().headings(
+                np.ascontiguousarray(xy, dtype=np.float64),
                 *self.grid.kernel_args,
-                rows.reshape(-1),
-                self.grid.n_rules,
-                actor,
+                rows,
+                np.ascontiguousarray(self.actor),
                 self.centre,
                 np.pi,
-                out.reshape(-1),  # a view: the kernel fills ``out``
+                out,
             )
             return out
         shape = np.shape(which)
@@ -522,7 +519,7 @@ class HighLevelPolicy:
         self.collected = np.zeros(n_slots)
         self.output = np.zeros(n_slots)  # the output last taken by each slot
         self.decisions = 0  # decision rounds so far, to name where a training diverged
-        self._failed: tuple[np.ndarray, np.ndarray] | None = None  # the compiled decide's report
+        self._kept: tuple[np.ndarray, ...] | None = None  # see _kernel_tables
         self.describe: Callable[[np.ndarray], str] = lambda slots: (
             f"learner(s) {sorted({int(x) for x in self.learner[slots]})}"
         )
@@ -572,17 +569,16 @@ class HighLevelPolicy:
         facl, core = self.facl, self.facl.core
         lo, hi = core.output_limits
         ranked = self.order is not None
-        n_slots = len(self.learner)
-        failed_values, failed_slots = self._failure_report()
+        actor, critic, failed_values, failed_slots = self._kernel_tables()
         k = core._kernels.decide(
-            np.asarray(obs, dtype=np.float64),
+            obs if obs.dtype == np.float64 else obs.astype(np.float64),
             deciding,
             noise,
             *facl.grid.kernel_args,
             self.learner,
             facl.n_rules,
-            core.actor.reshape(-1),
-            core.critic.reshape(-1),
+            actor,
+            critic,
             core.gamma,
             core.sigma,
             core.alpha,
@@ -602,6 +598,7 @@ class HighLevelPolicy:
             failed_slots,
         )
         if k < 0:  # a non-finite TD error, or output (see the kernel)
+            n_slots = len(self.learner)
             outputs = k < -1 - n_slots
             bad = -1 - k - (n_slots if outputs else 0)
             what = "HLP output" if outputs else "TD error"
@@ -621,25 +618,31 @@ class HighLevelPolicy:
         self.pending[ending] = False
         self.collected[ending] = 0.0
 
-    def _failure_report(self) -> tuple[np.ndarray, np.ndarray]:
-        """The compiled kernels' error report (values, slots), made once and kept."""
-        if self._failed is None:
+    def _kernel_tables(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """What the compiled decide and finish write besides the bookkeeping: the actor and
+        critic tables flattened (views) and the error report (values, slots), made once and
+        kept while the learner's tables are the same arrays (a decision round is a few calls).
+        """
+        core, kept = self.facl.core, self._kept
+        if kept is None or kept[0] is not core.actor or kept[1] is not core.critic:
             n_slots = len(self.learner)
-            self._failed = (np.empty(n_slots), np.empty(n_slots, dtype=np.int64))
-        return self._failed
+            report = (np.empty(n_slots), np.empty(n_slots, dtype=np.int64))
+            flat = (core.actor.reshape(-1), core.critic.reshape(-1))
+            kept = self._kept = (core.actor, core.critic, *flat, *report)
+        return kept[2], kept[3], kept[4], kept[5]
 
     def _finish_compiled(self, ending: np.ndarray) -> None:
         """:meth:`finish` in one kernel (``kernels.finish``): the same numbers and errors."""
         core = self.facl.core
-        failed_values, failed_slots = self._failure_report()
+        actor, critic, failed_values, failed_slots = self._kernel_tables()
         ranked = self.order is not None
         k = core._kernels.finish(
             np.asarray(ending, dtype=np.bool_),
             self.learner,
             self.order if ranked else self.learner,
             ranked,
-            core.actor.reshape(-1),
-            core.critic.reshape(-1),
+            actor,
+            critic,
             core.gamma,
             core.alpha,
             core.beta,

@@ -240,12 +240,14 @@ def train_hierarchical(
     # and live.any() took 2.7 us a control step (numpy 2.4 on the 2-core VM), and
     # np.count_nonzero is numpy's cheapest "any" on a few dozen elements
     ids = np.arange(n_envs)
+    n_live = n_envs  # len(ids), kept: a call less each time it is read
     # the bookkeeping kernels (training.learners.episodes), where the learner is compiled
     kernels = _bookkeeping_kernels() if advance is not None else None
     restart_buffers = tuple(np.empty(n_envs, dtype=np.int64) for _ in range(3))
+    restart_games, restart_runs, restart_episodes = restart_buffers
     deciding = np.zeros(n_envs * agents, dtype=bool)
 
-    while len(ids):
+    while n_live:
         if noise_pos == NOISE_BLOCK:
             for r, rng in enumerate(streams):  # once per NOISE_BLOCK steps, not per step
                 noise[r] = rng.standard_normal((NOISE_BLOCK, per_run * agents))
@@ -270,12 +272,12 @@ def train_hierarchical(
         else:
             step = task.step(env, heading, choice, ids)
             any_done = bool(np.count_nonzero(step.terminated | step.truncated))
-        env_steps += len(ids) * substeps
+        env_steps += n_live * substeps
         if task.rewards_every_step or any_done:
             hlp.collect(step.reward.ravel())
         if any_done:
             done = step.terminated | step.truncated
-            hlp.finish(np.repeat(done, agents))
+            hlp.finish(done.repeat(agents))  # the method: np.repeat wraps it
             if kernels is not None:  # end_games in one compiled call: the same bookkeeping
                 ended, n_restart, stopped = kernels.end_games(
                     step.terminated,
@@ -291,17 +293,21 @@ def train_hierarchical(
                     live,
                     *restart_buffers,
                 )
-                restart, restart_run, restart_episode = (b[:n_restart] for b in restart_buffers)
+                restart = restart_games[:n_restart]
+                restart_run = restart_runs[:n_restart]
+                restart_episode = restart_episodes[:n_restart]
             else:
                 ended, restart, restart_run, restart_episode, stopped = end_games(
                     done, step.success, env.steps, episodes, run_of_env, episode_of_env,
                     next_start, success, episode_steps, live,
                 )  # fmt: skip
+                n_restart = len(restart)
             if progress is not None:
                 progress(ended)
             if stopped:
                 ids = live.nonzero()[0]
-            if len(restart):
+                n_live = len(ids)
+            if n_restart:
                 env.reset(restart, starts[restart_run, restart_episode])
 
     shape = (runs, per, -1) if per > 1 else (runs, -1)

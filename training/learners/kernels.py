@@ -475,6 +475,30 @@ def heading(
         out[k] = u + centre[rows[k]]
 
 
+@kernel
+def headings(
+    xy: np.ndarray,
+    lo: np.ndarray,
+    hi: np.ndarray,
+    scale: np.ndarray,
+    top: np.ndarray,
+    strides: np.ndarray,
+    corner: np.ndarray,
+    which: np.ndarray,
+    actor: np.ndarray,
+    centre: np.ndarray,
+    limit: float,
+    out: np.ndarray,
+) -> None:
+    """:func:`heading` of LLPs ``which`` (...) at ``xy`` (..., 2) into ``out`` (like
+    ``which``), the actor as its table (n_llp, n_rules); every array C-ordered.
+
+    Why: the trainer's control step then passes its arrays as they are, where flattening them
+    for :func:`heading` took five numpy calls a step."""
+    heading(xy.reshape(-1, 2), lo, hi, scale, top, strides, corner, which.reshape(-1),
+            actor.shape[1], actor.reshape(-1), centre, limit, out.reshape(-1))  # fmt: skip
+
+
 @inlined_kernel
 def _slots_where(mask: np.ndarray, also: np.ndarray) -> np.ndarray:
     """The slots (ascending) where both ``mask`` and ``also`` hold: ``np.flatnonzero(mask &
@@ -737,6 +761,7 @@ def compile_all() -> float:
               0.0, 0.0, f, f, 0.0, 0.0, True, f, f)  # fmt: skip
     restart(x, f, f, f, i, i, c, i, 0, tables, f, f, 0.0, 0.0, True, i2, f2, f, f, f)
     heading(x, f, f, f, i, i, c, i, 0, f, f, 0.0, f)
+    headings(np.zeros((1, 1, 2)), f, f, f, i, i, c, i2, tables, f, 0.0, f2)  # the trainer's
     decide(x, b, f, f, f, f, i, i, c, i, 0, f, f, f, f, 0.0, 0.0, 0.0, 0.0, True, i, False,
            i2, f2, f, b, f, f, f, i)  # fmt: skip
     finish(b, i, i, False, f, f, f, 0.0, 0.0, i2, f2, f, b, f, f, i)

@@ -66,7 +66,7 @@ from altruism_mj.contract import GameStep, Policy
 from altruism_mj.errors import ModelError
 from altruism_mj.games.clock import HierarchicalClock, seconds
 from altruism_mj.games.lockstep import PlanarLockstep
-from altruism_mj.robots import PLANAR_INTERFACE, drive, planar_robot
+from altruism_mj.robots import PLANAR_INTERFACE, PlanarDriver, drive, planar_robot
 from altruism_mj.scene import AGENT_COLORS, build_scene
 
 AGENTS = ("nora", "jean", "ivan")
@@ -250,6 +250,7 @@ class StagHuntBatch(PlanarLockstep):
 
     agents = AGENTS
     kernels = "numba"
+    keeps_positions = True  # move() and reset() forget them, the compiled advance keeps them
     n_agents = 3
     obs_size = 6
 
@@ -265,6 +266,17 @@ class StagHuntBatch(PlanarLockstep):
         self._arrived = np.empty((n_envs, 3), dtype=bool)
         self._values = self._flags = np.empty(0)
         self.last_step: StepOutcome | None = None
+        # the compiled advance's scratch: the positions buffer it writes next (the other one
+        # is positions_now()'s), the stepping games' mask, the time limit read once
+        self._xy_spare = np.empty((n_envs, 3, 2))
+        self._stepping_mask = np.empty(n_envs, dtype=bool)
+        self._max_steps = config.max_steps
+        # the planar driver, whose robots the compiled advance reads and drives in the state
+        # rows; None: through the driver's own accessors
+        driver = self.driver
+        self._rows = driver if isinstance(driver, PlanarDriver) and driver.compiled_rows else None
+        columns = None if self._rows is None else self._rows.xy_columns
+        self._xy_columns = np.zeros((3, 2), np.int64) if columns is None else columns
 
     # named accessors (agent_xy, agent_vel, agent_yaw, time: PlanarLockstep) ------------------
     def observations(self) -> np.ndarray:
@@ -299,6 +311,7 @@ class StagHuntBatch(PlanarLockstep):
 
         Pure locomotion, no rules: low-level policies are trained with this.
         """
+        self.forget_positions()
         if self.kernels == "numba":
             drive(self.driver, heading, moving, self.config.speed)
         else:
@@ -319,6 +332,8 @@ class StagHuntBatch(PlanarLockstep):
             step = self.step(heading, ids)
             self._values[_rules().REWARD] = step.reward
             self._flags[:] = step.terminated, step.truncated, step.success
+        elif self._rows is not None:
+            return self._advance_rows(self._rows, heading, ids)
         else:
             stepping = self._stepping(ids)
             free = self.committed == NONE
@@ -326,6 +341,48 @@ class StagHuntBatch(PlanarLockstep):
             self.move(heading, free, ids)
             self._judge(x0, self.agent_xy(), stepping, self._arrived, self._values, self._flags)
         return int(np.count_nonzero(self._flags[:2]))  # terminated, truncated: never both
+
+    def _advance_rows(
+        self, driver: PlanarDriver, heading: np.ndarray, ids: np.ndarray | None
+    ) -> int:
+        """:meth:`advance`'s compiled step where the driver's rows are the state's: the
+        commands, the physics, and the positions after it with the rules in one kernel, which
+        keeps them for the next step (:meth:`positions_now`). The same numbers as
+        :meth:`step` (``tests/test_fused_hierarchical.py``)."""
+        rules, cfg = _rules(), self.config
+        x0 = self.positions_now()
+        driver.command(np.ascontiguousarray(heading, dtype=np.float64), self.committed == NONE,
+                       cfg.speed)  # fmt: skip
+        masked = ids is not None and len(ids) != self.n_envs
+        self.sim.step(ids)
+        x1 = self._xy_spare
+        ended: int = rules.rules_after_physics(
+            self.sim.state,
+            self._xy_columns,
+            driver.origin,
+            ids if masked else rules.NO_IDS,
+            masked,
+            self._stepping_mask,
+            x0,
+            x1,
+            self.goals,
+            self.committed,
+            self.arrival_step,
+            self.steps,
+            self.w,
+            self._max_steps,
+            cfg.capture_radius**2,
+            float(cfg.stag_value),
+            int(cfg.min_hunters),
+            float(cfg.lone_hunter_value),
+            float(cfg.berries_value),
+            self._arrived,
+            self._values,
+            self._flags,
+        )
+        self._xy_spare = x0
+        self._positions_kept = x1  # keep_positions(x1), without its call
+        return ended
 
     def _stepping(self, ids: np.ndarray | None) -> np.ndarray | None:
         """The (n_envs,) mask of ``ids``, or None when every game steps (ids sorted, unique)."""

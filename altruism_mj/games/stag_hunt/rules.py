@@ -20,6 +20,7 @@ from __future__ import annotations
 import numpy as np
 
 from altruism_mj.kernels import kernel
+from altruism_mj.planar_commands import positions
 
 #: commitment codes (``altruism_mj.games.stag_hunt.core``: NONE, STAG, BERRIES)
 _NONE, _STAG, _BERRIES = 0, 1, 2
@@ -28,6 +29,8 @@ REWARD, TERMS, SPLIT, INDIVIDUAL = 0, slice(1, 5), slice(5, 8), 8
 N_VALUES = 9
 #: the ``stepping`` argument when every game steps (``masked`` False: never read)
 NO_MASK = np.zeros(0, dtype=np.bool_)
+#: the ``ids`` argument of :func:`rules_after_physics` when every game steps
+NO_IDS = np.zeros(0, dtype=np.int64)
 
 
 @kernel
@@ -141,10 +144,60 @@ def rules(
         flags[2, e] = success
 
 
+@kernel
+def rules_after_physics(
+    state: np.ndarray,
+    xy_columns: np.ndarray,
+    origin: np.ndarray,
+    ids: np.ndarray,
+    masked: bool,
+    stepping: np.ndarray,
+    x0: np.ndarray,
+    x1: np.ndarray,
+    goals: np.ndarray,
+    committed: np.ndarray,
+    arrival_step: np.ndarray,
+    steps: np.ndarray,
+    w: np.ndarray,
+    max_steps: int,
+    capture2: float,
+    stag_value: float,
+    min_hunters: int,
+    lone_hunter_value: float,
+    berries_value: float,
+    arrived: np.ndarray,
+    values: np.ndarray,
+    flags: np.ndarray,
+) -> int:
+    """:func:`rules` after a physics step, in one call: reads the positions after it (``x1``,
+    written) from the state rows as the driver's ``positions`` does, marks the games ``ids``
+    in ``stepping`` (scratch, (n,)) when ``masked``, and judges. Returns how many games ended.
+
+    Why: the compiled ``advance`` would otherwise make three more calls a control step (the
+    positions, the mask, the count of ended games) around the one that does the work."""
+    positions(state, xy_columns, origin, ids, True, x1)
+    if masked:
+        stepping[:] = False
+        for k in range(ids.shape[0]):
+            stepping[ids[k]] = True
+    rules(x0, x1, goals, committed, arrival_step, steps, stepping, masked, w, max_steps,
+          capture2, stag_value, min_hunters, lone_hunter_value, berries_value, arrived, values,
+          flags)  # fmt: skip
+    ended = 0
+    for e in range(flags.shape[1]):
+        ended += 1 if flags[0, e] or flags[1, e] else 0
+    return ended
+
+
 def compile_all() -> None:
-    """Compile (or load from the disk cache) the kernel for its signature in the core."""
+    """Compile (or load from the disk cache) the kernels for their signatures in the core."""
     x = np.zeros((1, 3, 2))
     flags = np.zeros((3, 1), dtype=np.bool_)
-    rules(x, x, np.zeros((2, 2)), np.zeros((1, 3), np.int64), np.zeros((1, 3), np.int64),
-          np.zeros(1, np.int64), flags[0], False, np.zeros(1), 1, 1.0, 1.0, 1, 1.0, 1.0,
-          np.zeros((1, 3), np.bool_), np.zeros((N_VALUES, 1, 3)), flags)  # fmt: skip
+    committed, ids = np.zeros((1, 3), np.int64), np.zeros(1, np.int64)
+    arrived, values = np.zeros((1, 3), np.bool_), np.zeros((N_VALUES, 1, 3))
+    rules(x, x, np.zeros((2, 2)), committed, committed.copy(), ids.copy(), flags[0], False,
+          np.zeros(1), 1, 1.0, 1.0, 1, 1.0, 1.0, arrived, values, flags)  # fmt: skip
+    rules_after_physics(np.zeros((1, 4)), np.zeros((3, 2), np.int64), np.zeros((3, 2)), ids,
+                        False, flags[0], x, x.copy(), np.zeros((2, 2)), committed,
+                        committed.copy(), ids.copy(), np.zeros(1), 1, 1.0, 1.0, 1, 1.0, 1.0,
+                        arrived, values, flags)  # fmt: skip

@@ -121,7 +121,7 @@ def choose_llp(output: np.ndarray) -> np.ndarray:
 
 def hlp_inputs(xy: np.ndarray) -> np.ndarray:
     """(n_envs * 3, 6): every agent's HLP reads the x and y of all three, ``xy`` (n_envs, 3, 2)."""
-    return xy.reshape(len(xy), 6).repeat(3, axis=0)  # the method: np.repeat wraps it
+    return xy.reshape(-1, 6).repeat(3, axis=0)  # the method: np.repeat wraps it
 
 
 def task(exp: StagHuntExperiment) -> HierarchicalTask:
@@ -136,9 +136,9 @@ def task(exp: StagHuntExperiment) -> HierarchicalTask:
         gamma_genes=GENES[:3],
         rewards_every_step=False,
         free=lambda env: env.committed == NONE,
-        observe=lambda env: hlp_inputs(env.agent_xy()),
+        observe=lambda env: hlp_inputs(env.positions_now()),
         choose=lambda output: choose_llp(output).reshape(-1, 3),
-        heading=lambda llps, env, choice: llps.heading(choice, env.agent_xy()),
+        heading=lambda llps, env, choice: llps.heading(choice, env.positions_now()),
         step=lambda env, heading, choice, ids: env.step(heading, ids),
         advance=lambda env, heading, choice, ids: env.advance(heading, ids),
     )
