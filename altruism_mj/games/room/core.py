@@ -254,6 +254,7 @@ class RoomBatch(PlanarLockstep):
 
     agents = AGENTS
     kernels = "numba"
+    keeps_positions = True  # move(), drive() and reset() forget them (positions_now)
     n_agents = N_ROBOTS
     obs_size = 5
 
@@ -285,6 +286,17 @@ class RoomBatch(PlanarLockstep):
         # overwritten at each: values, flags, then crashed, deciding and crashed before
         self._step_outputs: tuple[np.ndarray, ...] = ()
         self.last_step: StepOutcome | None = None
+        # what a compiled control step reads every time, read once: the driver whose robots a
+        # judge kernel reads in the state rows (None: through the driver), the config's
+        # derived numbers, and the scratch of the judges' parking lists and positions
+        planar = self.driver
+        self._rows: PlanarDriver | None = None
+        if self._hull_is_xy and isinstance(planar, PlanarDriver) and planar.xy_columns is not None:
+            self._rows = planar
+        self._decision_steps, self._max_steps = config.decision_steps, config.max_steps
+        self._exit_rewards = np.asarray(config.exit_rewards, dtype=np.float64)
+        self._park_scratch = np.empty((2, n_envs * N_ROBOTS), dtype=np.int64)
+        self._judged_scratch = np.empty((n_envs, N_ROBOTS, 2))
 
     # named accessors (agent_xy, agent_vel, agent_yaw, time: PlanarLockstep) ------------------
     def crashed(self) -> np.ndarray:
@@ -300,7 +312,9 @@ class RoomBatch(PlanarLockstep):
         if self.kernels == "numba":
             rules = _rules()
             obs = np.empty((self.n_envs, N_ROBOTS, 5))
-            rules.signed_distances(self.agent_xy(), self.in_room, self.config.absent_distance, obs)
+            rules.signed_distances(
+                self.positions_now(), self.in_room, self.config.absent_distance, obs
+            )
             return obs
         return signed_distances(self.agent_xy(), self.in_room, self.config.absent_distance)
 
@@ -413,6 +427,7 @@ class RoomBatch(PlanarLockstep):
         robots still collide physically.
         """
         speed = self.config.speed * np.asarray(go, dtype=bool)
+        self.forget_positions()
         self.driver.apply(np.asarray(heading, dtype=np.float64), speed)
         self.sim.step(ids)
 
@@ -425,8 +440,13 @@ class RoomBatch(PlanarLockstep):
         this period (their ranks are set by the caller's ordering; see :meth:`step`).
         """
         cfg = self.config
+        every = ids is None or len(ids) == self.n_envs
         ids = np.arange(self.n_envs) if ids is None else np.asarray(ids, dtype=np.int64)
-        before = self.exit_rank.copy()
+        n_ids = len(ids)
+        # the positions before the physics: read by the HLPs and the LLPs too (positions_now)
+        xy0 = (self.positions_now() if every else self.positions_now()[ids]) if n_ids else None
+        self.forget_positions()
+        before = None if self.kernels == "numba" else self.exit_rank.copy()
         moving = np.asarray(go, dtype=bool) & self.in_room
         if self.kernels == "numba":
             speed = drive(self.driver, heading, moving, cfg.speed)
@@ -441,13 +461,12 @@ class RoomBatch(PlanarLockstep):
             if np.count_nonzero(out):  # numpy's cheapest "any" and indices on a few dozen cells
                 e, r = out.nonzero()
                 self.driver.stop(e, r)
-        if len(ids):
-            xy0 = self.agent_xy(ids)
-            near = np.ones(len(ids), bool) if self.exact else self._may_touch(ids, xy0)
+        if xy0 is not None:
+            near = np.ones(n_ids, bool) if self.exact else self._may_touch(ids, xy0)
             far_ids, near_ids = ids[~near], ids[near]
             if len(far_ids):
                 self.sim.step(far_ids)  # every simulation: the C step, its ids checked once
-                self._judge(far_ids, xy0[~near], 0, cfg.substeps)
+                self._judge(far_ids, xy0[~near], 0, self.sim.substeps)
             if len(near_ids):
                 self.near_steps += len(near_ids)
                 self._near_period(near_ids, xy0[near])
@@ -456,6 +475,7 @@ class RoomBatch(PlanarLockstep):
             new_exit = np.empty((self.n_envs, N_ROBOTS), dtype=bool)
             rules.rank_exits(self.exit_rank, self.exit_time, new_exit)
             return new_exit
+        assert before is not None
         self.exit_rank, new_exit = rank_exits(self.exit_rank, before, self.exit_time)
         return new_exit
 
@@ -468,36 +488,27 @@ class RoomBatch(PlanarLockstep):
         robots' xy in the state rows, the judge's arguments are gathered once, leaving two
         calls a physics step (the step and ``judge_rows``).
         """
-        cfg = self.config
+        cfg, substeps = self.config, self.sim.substeps
         step = self.sim.stepper(ids)  # the ids checked once, not at each physics step
-        driver = self._rows_driver()
+        driver = self._rows
         if self.kernels != "numba" or driver is None:
-            for k in range(cfg.substeps):  # over physics steps, not environments
+            for k in range(substeps):  # over physics steps, not environments
                 step(1)
                 xy = self._judge(ids, xy, k, 1)
             return
         judge_rows = _rules().judge_rows
-        park = np.empty((2, len(ids) * N_ROBOTS), dtype=np.int64)
+        park = self._park_scratch
         head = (self.sim.state, driver.xy_columns, driver.origin)
         rest = (ids, self.in_room, self.steps, self.crash_step, self.exit_time, self.exit_rank)
-        tail = (1, self.sim.substeps, cfg.timestep, cfg.crash_distance**2, EXIT_Y, park)
+        tail = (1, substeps, cfg.timestep, cfg.crash_distance**2, EXIT_Y, park)
         judged = np.empty_like(xy)
-        for k in range(cfg.substeps):
+        for k in range(substeps):
             step(1)
             crashes, exits = judge_rows(*head, judged, xy, *rest, k, *tail)
             if crashes or exits:
                 self._park_judged(park, crashes, exits, 1)
                 judged = self.agent_xy(ids)  # the positions after the parking
             xy, judged = judged, xy  # this step's positions are the next one's xy0
-
-    def _rows_driver(self) -> PlanarDriver | None:
-        """The driver, where a judge kernel reads the robots' xy from the state rows itself
-        (``judge_rows``: a planar driver with its slides in the rows, the hull on the xy);
-        None where the positions must come through the driver."""
-        driver = self.driver
-        if self._hull_is_xy and isinstance(driver, PlanarDriver) and driver.xy_columns is not None:
-            return driver
-        return None
 
     def _park_judged(self, park: np.ndarray, crashes: int, exits: int, nsub: int) -> None:
         """Park the robots a judge kernel found crashed (the first ``crashes`` columns of
@@ -520,7 +531,7 @@ class RoomBatch(PlanarLockstep):
         (``judge_rows``); any other through the driver."""
         rules = _rules()
         cfg = self.config
-        park = np.empty((2, len(ids) * N_ROBOTS), dtype=np.int64)
+        park = self._park_scratch
         rest = (
             ids,
             self.in_room,
@@ -536,9 +547,9 @@ class RoomBatch(PlanarLockstep):
             EXIT_Y,
             park,
         )
-        driver = self._rows_driver()
+        driver = self._rows
         if driver is not None:
-            xy = np.empty((len(ids), N_ROBOTS, 2))
+            xy = self._judged_scratch[: len(ids)]  # the caller's until the next judge
             state, columns = self.sim.state, driver.xy_columns
             crashes, exits = rules.judge_rows(state, columns, driver.origin, xy, xy0, *rest)
         else:
@@ -665,7 +676,7 @@ class RoomBatch(PlanarLockstep):
             self.steps,
             stepping,
             masked,
-            cfg.decision_steps,
+            self._decision_steps,
             self.in_room,
             self.crash_step,
             deciding,
@@ -676,14 +687,14 @@ class RoomBatch(PlanarLockstep):
             self.steps,
             stepping,
             masked,
-            cfg.max_steps,
+            self._max_steps,
             self.in_room,
             self.exit_rank,
             self.crash_step,
             crashed_before,
             deciding,
             self.w,
-            np.asarray(cfg.exit_rewards, dtype=np.float64),
+            self._exit_rewards,
             float(cfg.crash_reward),
             float(cfg.decision_cost),
             crashed,

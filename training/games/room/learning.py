@@ -31,6 +31,7 @@ one of the run's games.
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from typing import Any
@@ -218,6 +219,18 @@ def _advance(env: RoomBatch, heading: np.ndarray, go: np.ndarray, ids: np.ndarra
     return env.advance(PlanarAction(heading, go), None if len(ids) == env.n_envs else ids)
 
 
+@functools.cache
+def _go_rows(shape: tuple[int, ...]) -> np.ndarray:
+    """The LLP row of every robot, (n_envs, 5) of GO_LLP, made once a shape and shared (kept
+    writeable, so that the heading kernel needs no second signature for a read-only one)."""
+    return np.full(shape, GO_LLP, dtype=np.int64)
+
+
+def _heading(llps: LowLevelPolicies, env: RoomBatch, go: np.ndarray) -> np.ndarray:
+    """Every robot's heading from the one LLP at the positions before the step."""
+    return llps.heading(_go_rows(go.shape), env.positions_now())
+
+
 def task(exp: RoomExperiment) -> HierarchicalTask:
     """The room's part of the hierarchical trainer: one HLP per run shared by the five robots,
     the robots still in the room decide, and rewards (decision costs) are paid every step."""
@@ -226,7 +239,7 @@ def task(exp: RoomExperiment) -> HierarchicalTask:
         RoomBatch,
         make_grid(exp),
         low_level_policies(exp),
-        heading=lambda llps, env, go: llps.heading(np.full(go.shape, GO_LLP), env.agent_xy()),
+        heading=_heading,
         advance=_advance,
     )
 
