@@ -221,7 +221,10 @@ def train_hierarchical(
 
     streams = [np.random.default_rng(s) for s in seeds]
     starts = np.stack([env.sample_starts(rng, episodes) for rng in streams])  # (R, E, agents, 2)
-    noise = np.empty((runs, NOISE_BLOCK, per_run * agents))
+    # a control step's noise of every slot is one contiguous row (run-major, as the slots
+    # are): each run's stream fills its columns, NOISE_BLOCK steps at a time
+    noise = np.empty((NOISE_BLOCK, runs, per_run * agents))
+    noise_rows = noise.reshape(NOISE_BLOCK, -1)
     noise_pos = NOISE_BLOCK
 
     success = np.zeros((runs, episodes), dtype=bool)
@@ -250,11 +253,11 @@ def train_hierarchical(
     while n_live:
         if noise_pos == NOISE_BLOCK:
             for r, rng in enumerate(streams):  # once per NOISE_BLOCK steps, not per step
-                noise[r] = rng.standard_normal((NOISE_BLOCK, per_run * agents))
+                noise[:, r] = rng.standard_normal((NOISE_BLOCK, per_run * agents))
             noise_pos = 0
         if kernels is not None:  # who decides, in one compiled call
             if kernels.deciding_slots(env.steps, decision_steps, live, task.free(env), deciding):
-                out = hlp.decide(task.observe(env), deciding, noise[:, noise_pos].ravel())
+                out = hlp.decide(task.observe(env), deciding, noise_rows[noise_pos])
                 choice = task.choose(out)
         else:
             due = env.steps % decision_steps == 0  # most steps, no game is at a decision
@@ -262,7 +265,7 @@ def train_hierarchical(
                 deciding = (live & due)[:, None] & task.free(env)
                 if np.count_nonzero(deciding):
                     obs = task.observe(env)
-                    out = hlp.decide(obs, deciding.ravel(), noise[:, noise_pos].ravel())
+                    out = hlp.decide(obs, deciding.ravel(), noise_rows[noise_pos])
                     choice = task.choose(out)
         noise_pos += 1
         heading = task.heading(llps, env, choice)
