@@ -245,7 +245,8 @@ class PlanarDriver:
             self.apply(heading, speeds)
             return speeds
         commands, state = _planar_commands(), self.sim.state
-        rotation, turn_angle, cos_heading, sin_heading = self._command_buffers(heading.shape)
+        buffers = self._scratch.get(heading.shape) or self._command_buffers(heading.shape)
+        rotation, turn_angle, cos_heading, sin_heading = buffers
         speeds = np.empty(heading.shape)  # returned: the caller may keep it
         commands.command_inputs(state, self._yaw_columns, heading, moving, speed, rotation, speeds)
         np.exp(rotation, out=rotation)

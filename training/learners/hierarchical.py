@@ -569,7 +569,10 @@ class HighLevelPolicy:
         facl, core = self.facl, self.facl.core
         lo, hi = core.output_limits
         ranked = self.order is not None
-        actor, critic, failed_values, failed_slots = self._kernel_tables()
+        kept = self._kept  # the flattened tables and the error report (see _kernel_tables)
+        if kept is None or kept[0] is not core.actor or kept[1] is not core.critic:
+            kept = self._kernel_tables()
+        _, _, actor, critic, failed_values, failed_slots = kept
         k = core._kernels.decide(
             obs if obs.dtype == np.float64 else obs.astype(np.float64),
             deciding,
@@ -618,23 +621,24 @@ class HighLevelPolicy:
         self.pending[ending] = False
         self.collected[ending] = 0.0
 
-    def _kernel_tables(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """What the compiled decide and finish write besides the bookkeeping: the actor and
-        critic tables flattened (views) and the error report (values, slots), made once and
-        kept while the learner's tables are the same arrays (a decision round is a few calls).
-        """
-        core, kept = self.facl.core, self._kept
-        if kept is None or kept[0] is not core.actor or kept[1] is not core.critic:
-            n_slots = len(self.learner)
-            report = (np.empty(n_slots), np.empty(n_slots, dtype=np.int64))
-            flat = (core.actor.reshape(-1), core.critic.reshape(-1))
-            kept = self._kept = (core.actor, core.critic, *flat, *report)
-        return kept[2], kept[3], kept[4], kept[5]
+    def _kernel_tables(self) -> tuple[np.ndarray, ...]:
+        """What the compiled decide and finish write besides the bookkeeping, kept in
+        ``_kept`` while the learner's tables are the same arrays (the callers check, so that
+        a decision round is a few calls): the actor and critic, the two flattened (views),
+        and the error report (values, slots)."""
+        core, n_slots = self.facl.core, len(self.learner)
+        report = (np.empty(n_slots), np.empty(n_slots, dtype=np.int64))
+        flat = (core.actor.reshape(-1), core.critic.reshape(-1))
+        self._kept = (core.actor, core.critic, *flat, *report)
+        return self._kept
 
     def _finish_compiled(self, ending: np.ndarray) -> None:
         """:meth:`finish` in one kernel (``kernels.finish``): the same numbers and errors."""
         core = self.facl.core
-        actor, critic, failed_values, failed_slots = self._kernel_tables()
+        kept = self._kept  # as in _decide_compiled
+        if kept is None or kept[0] is not core.actor or kept[1] is not core.critic:
+            kept = self._kernel_tables()
+        _, _, actor, critic, failed_values, failed_slots = kept
         ranked = self.order is not None
         k = core._kernels.finish(
             np.asarray(ending, dtype=np.bool_),

@@ -354,7 +354,7 @@ class StagHuntBatch(PlanarLockstep):
         driver.command(np.ascontiguousarray(heading, dtype=np.float64), self.committed == NONE,
                        cfg.speed)  # fmt: skip
         masked = ids is not None and len(ids) != self.n_envs
-        self.sim.step(ids)
+        self.sim.step(ids if masked else None)
         x1 = self._xy_spare
         ended: int = rules.rules_after_physics(
             self.sim.state,
