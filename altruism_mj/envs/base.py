@@ -68,6 +68,9 @@ def restore_core(core: Any, state: dict[str, Any]) -> None:
             f"{core.sim.state.shape}: the model or n_envs differ"
         )
     core.sim.state[...] = physics
+    forget = getattr(core, "forget_positions", None)  # positions a step kept: read them anew
+    if forget is not None:
+        forget()
 
 
 class BatchOfOneEnv(ParallelEnv):
