@@ -27,10 +27,6 @@ def _mask_error(ids: np.ndarray) -> ValueError:
     )
 
 
-#: what a ``Batch``'s state rows hold, and so what :meth:`BatchedSim.rollout_states` records
-_STATE_ROWS = mujoco.mjtState.mjSTATE_INTEGRATION
-
-
 @functools.cache
 def _batch_ids() -> ModuleType:
     """:mod:`altruism_mj.batch_ids`, imported on first use (numba's import is 0.3 s)."""
@@ -122,24 +118,6 @@ class BatchedSim:
             self._step_every(self.substeps)
         elif len(ids):
             self.stepper(ids)(self.substeps)
-
-    def rollout_states(self, ids: np.ndarray, nstep: int) -> np.ndarray:
-        """Step simulations ``ids`` (sorted, unique) ``nstep`` physics steps in one call; returns
-        their state rows after each step, (len(ids), nstep, nstate).
-
-        Why: ``Batch.rollout`` records the rows (``mjSTATE_INTEGRATION``, warm starts included)
-        that ``nstep`` single steps would leave, bit for bit, and ends where they would
-        (``benchmarks/rollout_resume.py``); a caller that must look at every physics step (the
-        room's near rooms) then makes one call a period instead of one a physics step, and
-        can write a record back to go on from any step. A failing simulation raises the
-        batch's ``SimulationError``, as :meth:`step` does, after the call."""
-        try:  # as in step: an attribute read, no call
-            mask = ids.dtype.kind == "b"
-        except AttributeError:
-            mask = False
-        if mask:
-            raise _mask_error(ids)
-        return self.batch.rollout(nstep, record=[_STATE_ROWS], ids=ids)[_STATE_ROWS]
 
     def stepper(self, ids: np.ndarray | None) -> Callable[[int], None]:
         """``step(nstep)``: ``batch.step(ids, nstep=nstep)``, the ids validated once.

@@ -317,28 +317,16 @@ def _room_pair(n: int, **config) -> list[room.RoomBatch]:
 
 @pytest.mark.parametrize(
     ("n", "config"),
-    [
-        (1, {}),
-        (4, {}),
-        (13, {"max_episode_seconds": 6.0}),
-        (2, {"robot": "diff_drive"}),
-        (6, {"exact": True}),  # every room near: each period a rollout, events mid-period
-    ],
+    [(1, {}), (4, {}), (13, {"max_episode_seconds": 6.0}), (2, {"robot": "diff_drive"})],
 )
 def test_room_rules_are_the_numpy_ones(n, config):
     """Both backends play the same random games from crowded starts near the door: the touch
-    bound, crashes and exits after single and whole-period physics steps (the compiled near
-    rooms' rollouts and their resumption after an event against the numpy single steps), exit
-    ranks, rewards, time limits, resets, steps of only some rooms and the observations,
-    compared every step."""
+    bound, crashes and exits after single and whole-period physics steps, exit ranks, rewards,
+    time limits, resets, steps of only some rooms and the observations, compared every step."""
     if config.get("robot") == "diff_drive":
         config = {**config, "timestep": 0.002, "max_episode_seconds": 2.0}
-    config = dict(config)  # the parameter's own dict stays as it is
-    exact = config.pop("exact", False)
     rng = np.random.default_rng(n)
     envs = _room_pair(n, **config)
-    for env in envs:
-        env.exact = exact
     w = rng.random(n)
 
     def starts(k: int) -> np.ndarray:

@@ -98,32 +98,4 @@ def test_a_boolean_mask_is_refused_not_read_as_ids(mask):
         sim.step(mask)
     with pytest.raises(ValueError, match=r"boolean mask of 3: pass np\.flatnonzero"):
         sim.stepper(mask)
-    with pytest.raises(ValueError, match=r"boolean mask of 3: pass np\.flatnonzero"):
-        sim.rollout_states(mask, 2)
     assert sim.state.tobytes() == before.tobytes()
-
-
-@pytest.mark.parametrize("ids", [np.arange(6), np.array([0, 2, 5]), np.array([4])])
-def test_rollout_states_are_single_steps_and_resume_from_any_record(ids):
-    """The records of one rollout are the rows that single steps leave, bit for bit, the
-    simulations end where the steps would, the others do not move, and stepping on from a
-    record written back reaches the same rows (what the room's near rooms rely on)."""
-    rolled, single = _sims(6)
-    for sim in (rolled, single):  # balls falling onto the floor: contacts, warm starts
-        sim.step(None)
-        sim.step(None)
-    before = rolled.state.copy()
-    records = rolled.rollout_states(ids, 8)
-    assert records.shape == (len(ids), 8, rolled.state.shape[1])
-    rows = []
-    for _ in range(8):
-        single.stepper(ids)(1)
-        rows.append(single.state[ids].copy())
-    for k in range(8):
-        assert records[:, k].tobytes() == rows[k].tobytes(), k
-    assert rolled.state.tobytes() == single.state.tobytes()
-    others = np.setdiff1d(np.arange(6), ids)
-    assert rolled.state[others].tobytes() == before[others].tobytes()
-    rolled.state[ids] = records[:, 3]  # back to the fourth step, then on
-    rolled.stepper(ids)(4)
-    assert rolled.state.tobytes() == single.state.tobytes()

@@ -480,80 +480,35 @@ class RoomBatch(PlanarLockstep):
         return new_exit
 
     def _near_period(self, ids: np.ndarray, xy: np.ndarray) -> None:
-        """A control period of environments ``ids`` where robots may touch: each physics step
-        judged at once; ``xy`` (len(ids), 5, 2) the positions before it.
+        """A control period of environments ``ids`` where robots may touch: its physics steps
+        one at a time, each judged at once; ``xy`` (len(ids), 5, 2) the positions before it.
 
         A near room steps ten times a period, so what a step costs besides the physics counts
-        tenfold. Compiled, with the robots' xy in the state rows, the period is one rollout
-        (:meth:`BatchedSim.rollout_states`) and one judge over its records
-        (``judge_records``); only the rooms where a robot crashed or left go on one step at a
-        time from there (:meth:`_resume_after_events`). The numpy reference steps and judges
-        one physics step at a time, the ids checked once (:meth:`BatchedSim.stepper`).
+        tenfold: the ids are checked once (:meth:`BatchedSim.stepper`) and, compiled with the
+        robots' xy in the state rows, the judge's arguments are gathered once, leaving two
+        calls a physics step (the step and ``judge_rows``).
         """
         cfg, substeps = self.config, self.sim.substeps
+        step = self.sim.stepper(ids)  # the ids checked once, not at each physics step
         driver = self._rows
         if self.kernels != "numba" or driver is None:
-            step = self.sim.stepper(ids)  # the ids checked once, not at each physics step
             for k in range(substeps):  # over physics steps, not environments
                 step(1)
                 xy = self._judge(ids, xy, k, 1)
             return
-        rules, park = _rules(), self._park_scratch
-        records = self.sim.rollout_states(ids, substeps)  # the period's physics in one call
-        event_at = np.empty(len(ids), dtype=np.int64)
-        crashes, exits = rules.judge_records(
-            records,
-            driver.xy_columns,
-            driver.origin,
-            xy,
-            ids,
-            self.in_room,
-            self.steps,
-            self.crash_step,
-            self.exit_time,
-            self.exit_rank,
-            substeps,
-            cfg.timestep,
-            cfg.crash_distance**2,
-            EXIT_Y,
-            park,
-            event_at,
-            np.empty_like(xy),
-        )
-        if crashes or exits:
-            self._resume_after_events(driver, ids, records, event_at, crashes, exits)
-
-    def _resume_after_events(
-        self,
-        driver: PlanarDriver,
-        ids: np.ndarray,
-        records: np.ndarray,
-        event_at: np.ndarray,
-        crashes: int,
-        exits: int,
-    ) -> None:
-        """The near rooms of a rolled-out period where a robot crashed or left: each back to
-        its state after that physics step (a record), the robots parked, then on one
-        physics step at a time, judged at each (``judge_rows``), to the period's end.
-
-        The same states as single steps judged from the start (a record is that step's
-        state row bit for bit), and as rare as the crashes and exits."""
-        cfg, substeps, park = self.config, self.sim.substeps, self._park_scratch
-        hit = np.flatnonzero(event_at < substeps)
-        self.sim.state[ids[hit]] = records[hit, event_at[hit]]
-        self._park_judged(park, crashes, exits, 1)
-        rest = (self.in_room, self.steps, self.crash_step, self.exit_time, self.exit_rank)
-        tail = (1, substeps, cfg.timestep, cfg.crash_distance**2, EXIT_Y, park)
         judge_rows = _rules().judge_rows
-        for k in range(int(event_at[hit].min()) + 1, substeps):
-            rooms = ids[hit[event_at[hit] < k]]  # sorted: every room past its first event
-            xy0 = self.agent_xy(rooms)  # after the last step and its parking
-            self.sim.stepper(rooms)(1)
-            judged = np.empty_like(xy0)
-            head = (self.sim.state, driver.xy_columns, driver.origin, judged, xy0, rooms)
-            crashes, exits = judge_rows(*head, *rest, k, *tail)
+        park = self._park_scratch
+        head = (self.sim.state, driver.xy_columns, driver.origin)
+        rest = (ids, self.in_room, self.steps, self.crash_step, self.exit_time, self.exit_rank)
+        tail = (1, substeps, cfg.timestep, cfg.crash_distance**2, EXIT_Y, park)
+        judged = np.empty_like(xy)
+        for k in range(substeps):
+            step(1)
+            crashes, exits = judge_rows(*head, judged, xy, *rest, k, *tail)
             if crashes or exits:
                 self._park_judged(park, crashes, exits, 1)
+                judged = self.agent_xy(ids)  # the positions after the parking
+            xy, judged = judged, xy  # this step's positions are the next one's xy0
 
     def _park_judged(self, park: np.ndarray, crashes: int, exits: int, nsub: int) -> None:
         """Park the robots a judge kernel found crashed (the first ``crashes`` columns of

@@ -169,66 +169,6 @@ def judge_rows(
 
 
 @kernel
-def judge_records(
-    records: np.ndarray,
-    xy_columns: np.ndarray,
-    origin: np.ndarray,
-    xy0: np.ndarray,
-    ids: np.ndarray,
-    in_room: np.ndarray,
-    steps: np.ndarray,
-    crash_step: np.ndarray,
-    exit_time: np.ndarray,
-    exit_rank: np.ndarray,
-    substeps: int,
-    timestep: float,
-    crash2: float,
-    exit_y: float,
-    park: np.ndarray,
-    event_at: np.ndarray,
-    xy: np.ndarray,
-) -> tuple[int, int]:
-    """:func:`judge_rows` after each physics step of a rollout of rooms ``ids``, from its
-    records (len(ids), substeps, nstate: the state rows after each step), room by room.
-
-    A room's judging stops at its first crash or exit: ``event_at[k]`` is that step (else
-    ``substeps``), after which the parking makes its records stale. ``xy0`` are the positions
-    before the period and ``xy`` (written) each room's positions after its last judged step.
-    Returns (crashes, exits), the robots to park in ``park`` as :func:`judge` lists them,
-    crashed first: each step is judged by :func:`judge` itself, on the one room."""
-    listed = np.empty((2, N_ROBOTS), np.int64)  # one judge's park rows
-    exited = np.empty((2, park.shape[1]), np.int64)
-    before = np.empty((1, N_ROBOTS, 2))
-    crashes = exits = 0
-    for k in range(ids.shape[0]):
-        event_at[k] = substeps
-        now = xy[k : k + 1]
-        before[0] = xy0[k]
-        for j in range(substeps):
-            for i in range(N_ROBOTS):
-                for d in range(2):
-                    now[0, i, d] = records[k, j, xy_columns[i, d]] + origin[i, d]
-            c, e = judge(now, now, before, ids[k : k + 1], in_room, steps, crash_step, exit_time,
-                         exit_rank, j, 1, substeps, timestep, crash2, exit_y, listed)  # fmt: skip
-            for q in range(c):
-                park[0, crashes] = listed[0, q]
-                park[1, crashes] = listed[1, q]
-                crashes += 1
-            for q in range(c, c + e):
-                exited[0, exits] = listed[0, q]
-                exited[1, exits] = listed[1, q]
-                exits += 1
-            if c or e:
-                event_at[k] = j
-                break
-            before[0] = now[0]
-    for q in range(exits):
-        park[0, crashes + q] = exited[0, q]
-        park[1, crashes + q] = exited[1, q]
-    return crashes, exits
-
-
-@kernel
 def rank_exits(exit_rank: np.ndarray, exit_time: np.ndarray, new_exit: np.ndarray) -> None:
     """``core.rank_exits`` in place: this step's exits (ranked ``N_ROBOTS``) get the ranks after
     the earlier ones by exit time, exact ties to the lower index; ``new_exit`` marks them."""
@@ -377,9 +317,6 @@ def compile_all() -> None:
     judge_rows(np.zeros((1, 4)), np.zeros((N_ROBOTS, 2), np.int64), np.zeros((N_ROBOTS, 2)), xy,
                xy, ids, b, one, i64, f, i64, 0, 1, 1, 1.0, 1.0, 1.0,
                np.zeros((2, N_ROBOTS), np.int64))  # fmt: skip
-    judge_records(np.zeros((1, 1, 4)), np.zeros((N_ROBOTS, 2), np.int64), np.zeros((N_ROBOTS, 2)),
-                  xy, ids, b, one, i64, f, i64, 1, 1.0, 1.0, 1.0,
-                  np.zeros((2, N_ROBOTS), np.int64), one.copy(), xy.copy())  # fmt: skip
     rank_exits(i64, f, b)
     before_step(one, NO_MASK, False, 1, b, i64, b, b)
     step_rules(one, NO_MASK, False, 1, b, i64, i64, b, b, np.zeros(1), np.zeros(N_ROBOTS), 1.0,
