@@ -317,7 +317,13 @@ def _room_pair(n: int, **config) -> list[room.RoomBatch]:
 
 @pytest.mark.parametrize(
     ("n", "config"),
-    [(1, {}), (4, {}), (13, {"max_episode_seconds": 6.0}), (2, {"robot": "diff_drive"})],
+    [
+        (1, {}),
+        (4, {}),
+        (13, {"max_episode_seconds": 6.0}),
+        (2, {"robot": "diff_drive"}),
+        (6, {"exact": True}),  # every room near: each period judged physics step by step
+    ],
 )
 def test_room_rules_are_the_numpy_ones(n, config):
     """Both backends play the same random games from crowded starts near the door: the touch
@@ -325,8 +331,12 @@ def test_room_rules_are_the_numpy_ones(n, config):
     time limits, resets, steps of only some rooms and the observations, compared every step."""
     if config.get("robot") == "diff_drive":
         config = {**config, "timestep": 0.002, "max_episode_seconds": 2.0}
+    config = dict(config)  # the parameter's own dict stays as it is
+    exact = config.pop("exact", False)
     rng = np.random.default_rng(n)
     envs = _room_pair(n, **config)
+    for env in envs:
+        env.exact = exact
     w = rng.random(n)
 
     def starts(k: int) -> np.ndarray:
