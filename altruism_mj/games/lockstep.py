@@ -87,9 +87,8 @@ class PlanarLockstep(Lockstep):
         (the LLPs' headings, the rules' start, the HLPs' inputs at decisions), and a compiled
         step reads the positions after it anyway. A core that :attr:`keeps_positions` keeps
         what it read here too, until its next step or reset. Treat the array as read-only; a
-        caller
-        that writes the state rows some other way (the driver's ``place`` or ``set_pose``)
-        calls :meth:`forget_positions` first."""
+        caller that writes the state rows some other way (the driver's ``place`` or
+        ``set_pose``) calls :meth:`forget_positions` first."""
         kept = self._positions_kept
         if kept is None:
             kept = self.agent_xy()

@@ -381,7 +381,7 @@ class StagHuntBatch(PlanarLockstep):
             self._flags,
         )
         self._xy_spare = x0
-        self._positions_kept = x1  # keep_positions(x1), without its call
+        self.keep_positions(x1)
         return ended
 
     def _stepping(self, ids: np.ndarray | None) -> np.ndarray | None:
