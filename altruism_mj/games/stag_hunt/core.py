@@ -270,7 +270,16 @@ class StagHuntBatch(PlanarLockstep):
         # is positions_now()'s), the stepping games' mask, the time limit read once
         self._xy_spare = np.empty((n_envs, 3, 2))
         self._stepping_mask = np.empty(n_envs, dtype=bool)
-        self._max_steps = config.max_steps
+        #: the rules kernels' numbers from the config, in their order (read once: the config's
+        #: time limit is a property)
+        self._rule_numbers = (
+            config.max_steps,
+            config.capture_radius**2,
+            float(config.stag_value),
+            int(config.min_hunters),
+            float(config.lone_hunter_value),
+            float(config.berries_value),
+        )
         # the planar driver, whose robots the compiled advance reads and drives in the state
         # rows; None: through the driver's own accessors
         driver = self.driver
@@ -370,12 +379,7 @@ class StagHuntBatch(PlanarLockstep):
             self.arrival_step,
             self.steps,
             self.w,
-            self._max_steps,
-            cfg.capture_radius**2,
-            float(cfg.stag_value),
-            int(cfg.min_hunters),
-            float(cfg.lone_hunter_value),
-            float(cfg.berries_value),
+            *self._rule_numbers,
             self._arrived,
             self._values,
             self._flags,
@@ -480,7 +484,7 @@ class StagHuntBatch(PlanarLockstep):
     ) -> None:
         """The rules kernel on a step's positions before and after it, into ``arrived``,
         ``values`` and ``flags`` (:func:`altruism_mj.games.stag_hunt.rules.rules`)."""
-        rules, cfg = _rules(), self.config
+        rules = _rules()
         rules.rules(
             x0,
             x1,
@@ -491,12 +495,7 @@ class StagHuntBatch(PlanarLockstep):
             rules.NO_MASK if stepping is None else stepping,
             stepping is not None,
             self.w,
-            cfg.max_steps,
-            cfg.capture_radius**2,
-            float(cfg.stag_value),
-            int(cfg.min_hunters),
-            float(cfg.lone_hunter_value),
-            float(cfg.berries_value),
+            *self._rule_numbers,
             arrived,
             values,
             flags,
