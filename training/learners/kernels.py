@@ -761,7 +761,11 @@ def compile_all() -> float:
               0.0, 0.0, f, f, 0.0, 0.0, True, f, f)  # fmt: skip
     restart(x, f, f, f, i, i, c, i, 0, tables, f, f, 0.0, 0.0, True, i2, f2, f, f, f)
     heading(x, f, f, f, i, i, c, i, 0, f, f, 0.0, f)
-    headings(np.zeros((1, 1, 2)), f, f, f, i, i, c, i2, tables, f, 0.0, f2)  # the trainer's
+    # the trainer's headings: a grid of two inputs (x, y), its four fired corners
+    f_xy, i_xy = np.zeros(2), np.zeros(2, dtype=np.int64)
+    rows, one = np.zeros((1, 1), dtype=np.int64), np.zeros((1, 1))
+    headings(np.zeros((1, 1, 2)), f_xy, f_xy, f_xy, i_xy, i_xy, np.zeros(4, dtype=np.int64), rows,
+             one, f, 0.0, one.copy())  # fmt: skip
     decide(x, b, f, f, f, f, i, i, c, i, 0, f, f, f, f, 0.0, 0.0, 0.0, 0.0, True, i, False,
            i2, f2, f, b, f, f, f, i)  # fmt: skip
     finish(b, i, i, False, f, f, f, 0.0, 0.0, i2, f2, f, b, f, f, i)
