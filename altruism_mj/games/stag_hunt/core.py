@@ -280,12 +280,14 @@ class StagHuntBatch(PlanarLockstep):
             float(config.lone_hunter_value),
             float(config.berries_value),
         )
-        # the planar driver, whose robots the compiled advance reads and drives in the state
-        # rows; None: through the driver's own accessors
+        # the planar driver and its robots' xy columns, where the compiled advance reads and
+        # drives them in the state rows; None: through the driver's own accessors (two
+        # attributes, not a tuple: an env's pickled state leaves out what holds the sim)
         driver = self.driver
-        self._rows = driver if isinstance(driver, PlanarDriver) and driver.compiled_rows else None
-        columns = None if self._rows is None else self._rows.xy_columns
-        self._xy_columns = np.zeros((3, 2), np.int64) if columns is None else columns
+        self._rows: PlanarDriver | None = None
+        self._xy_columns: np.ndarray | None = None
+        if isinstance(driver, PlanarDriver):
+            self._rows, self._xy_columns = driver, driver.xy_columns
 
     # named accessors (agent_xy, agent_vel, agent_yaw, time: PlanarLockstep) ------------------
     def observations(self) -> np.ndarray:
@@ -341,8 +343,8 @@ class StagHuntBatch(PlanarLockstep):
             step = self.step(heading, ids)
             self._values[_rules().REWARD] = step.reward
             self._flags[:] = step.terminated, step.truncated, step.success
-        elif self._rows is not None:
-            return self._advance_rows(self._rows, heading, ids)
+        elif self._rows is not None and self._xy_columns is not None:
+            return self._advance_rows(self._rows, self._xy_columns, heading, ids)
         else:
             stepping = self._stepping(ids)
             free = self.committed == NONE
@@ -352,7 +354,11 @@ class StagHuntBatch(PlanarLockstep):
         return int(np.count_nonzero(self._flags[:2]))  # terminated, truncated: never both
 
     def _advance_rows(
-        self, driver: PlanarDriver, heading: np.ndarray, ids: np.ndarray | None
+        self,
+        driver: PlanarDriver,
+        xy_columns: np.ndarray,
+        heading: np.ndarray,
+        ids: np.ndarray | None,
     ) -> int:
         """:meth:`advance`'s compiled step where the driver's rows are the state's: the
         commands, the physics, and the positions after it with the rules in one kernel, which
@@ -367,7 +373,7 @@ class StagHuntBatch(PlanarLockstep):
         x1 = self._xy_spare
         ended: int = rules.rules_after_physics(
             self.sim.state,
-            self._xy_columns,
+            xy_columns,
             driver.origin,
             ids if masked else rules.NO_IDS,
             masked,

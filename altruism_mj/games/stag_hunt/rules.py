@@ -175,7 +175,7 @@ def rules_after_physics(
 
     Why: the compiled ``advance`` would otherwise make three more calls a control step (the
     positions, the mask, the count of ended games) around the one that does the work."""
-    positions(state, xy_columns, origin, ids, True, x1)
+    positions(state, xy_columns, origin, ids, True, x1)  # every row (ids unread there)
     if masked:
         stepping[:] = False
         for k in range(ids.shape[0]):
