@@ -8,11 +8,20 @@ break). Decorate a kernel with :func:`kernel`.
 The cache folder: ``$NUMBA_CACHE_DIR`` when set, else ``$XDG_CACHE_HOME/altruism-mj/numba``
 (default ``~/.cache/altruism-mj/numba``). A process that finds a kernel there loads its
 machine code (well under a second for all of them) instead of compiling it (seconds).
+
+numba's cache checks only the source file of the function it loads: a kernel that calls a
+kernel of another module (the fused control steps do) would keep the machine code of the
+callee it was compiled with after that module changed (numba issue 1833). So the kernels
+live in a subfolder named by a digest of every kernel module's source (:func:`sources_key`):
+changing any of them compiles every kernel afresh, once, in a new subfolder.
 """
 
 from __future__ import annotations
 
+import functools
+import hashlib
 import os
+import re
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any, TypeVar
@@ -27,12 +36,35 @@ JIT: dict[str, Any] = {"cache": True, "nogil": True, "error_model": "numpy"}
 F = TypeVar("F", bound=Callable[..., Any])
 
 
+#: the packages whose modules may define kernels, beside this one
+_PACKAGES = ("altruism_mj", "training")
+_DEFINES_KERNELS = re.compile(rb"from altruism_mj\.kernels import")
+
+
 def cache_dir() -> Path:
-    """Where numba keeps the compiled kernels (see the module docstring)."""
+    """Where numba keeps the compiled kernels (see the module docstring): the cache folder's
+    subfolder for these kernel sources."""
     if os.environ.get("NUMBA_CACHE_DIR"):
-        return Path(os.environ["NUMBA_CACHE_DIR"])
-    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
-    return Path(base) / "altruism-mj" / "numba"
+        base = Path(os.environ["NUMBA_CACHE_DIR"])
+    else:
+        user = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+        base = Path(user) / "altruism-mj" / "numba"
+    return base / sources_key()
+
+
+@functools.cache
+def sources_key(root: Path | None = None) -> str:
+    """A digest (12 hex digits) of the path and text of every module of the packages under
+    ``root`` (default: where this package is installed) that imports this module's
+    decorators: every kernel module (a few ms, once)."""
+    root = Path(__file__).resolve().parent.parent if root is None else root
+    digest = hashlib.sha256()
+    for package in _PACKAGES:
+        for path in sorted((root / package).rglob("*.py")):
+            text = path.read_bytes()
+            if _DEFINES_KERNELS.search(text):
+                digest.update(path.relative_to(root).as_posix().encode() + b"\0" + text)
+    return digest.hexdigest()[:12]
 
 
 def kernel(function: F) -> F:
@@ -62,9 +94,11 @@ def _njit(function: F, options: dict[str, Any]) -> F:
     config: Any = numba.config
     # numba reads NUMBA_CACHE_DIR when it is imported, and a cached function looks up its
     # cache folder when it is decorated, so setting it here is early enough; without it numba
-    # would write __pycache__ files next to the source, inside the repository
-    if not config.CACHE_DIR:
-        config.CACHE_DIR = str(cache_dir())
+    # would write __pycache__ files next to the source, inside the repository (and with
+    # NUMBA_CACHE_DIR's own value, outside the sources' subfolder)
+    folder = str(cache_dir())
+    if folder != config.CACHE_DIR:
+        config.CACHE_DIR = folder
     compiled: F = numba.njit(**options)(function)
     return compiled
 

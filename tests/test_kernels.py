@@ -8,6 +8,7 @@ inputs and must give the same bytes (``tobytes`` also tells 0.0 from -0.0).
 from __future__ import annotations
 
 import dataclasses
+import pathlib
 
 import numpy as np
 import pytest
@@ -16,7 +17,7 @@ from altruism_mj.games import room
 from altruism_mj.games.hallway import HallwayBatch, HallwayConfig
 from altruism_mj.games.room import rules as room_rules
 from altruism_mj.games.stag_hunt import StagHuntBatch, StagHuntConfig
-from altruism_mj.kernels import cache_dir, check_backend
+from altruism_mj.kernels import cache_dir, check_backend, sources_key
 from training.learners import kernels
 from training.learners.facl import FACL
 from training.learners.fuzzy import FuzzyGrid
@@ -55,6 +56,24 @@ def test_the_cache_lives_outside_the_repository():
     folder = cache_dir()
     assert numba.config.CACHE_DIR
     assert "altruism_mj" not in str(folder) and "training" not in folder.parts
+    assert folder.name == sources_key() and str(folder) == numba.config.CACHE_DIR
+
+
+def test_the_cache_folder_follows_every_kernel_modules_source(tmp_path):
+    """A kernel that calls another module's kernel keeps numba's machine code of the callee
+    (numba checks the caller's file only), so the folder is named by every kernel module's
+    text: an edit to one of them names a new folder, an edit elsewhere does not."""
+    for name in ("altruism_mj/planar_commands.py", "training/learners/kernels.py"):
+        (tmp_path / name).parent.mkdir(parents=True, exist_ok=True)
+        (tmp_path / name).write_text(pathlib.Path(name).read_text())
+    (tmp_path / "training/plain.py").write_text("x = 1\n")
+    key = sources_key.__wrapped__(tmp_path)
+    (tmp_path / "training/plain.py").write_text("x = 2\n")
+    assert sources_key.__wrapped__(tmp_path) == key
+    with (tmp_path / "altruism_mj/planar_commands.py").open("a") as source:
+        source.write("# an edit\n")
+    assert sources_key.__wrapped__(tmp_path) != key
+    assert len(key) == 12 and sources_key() != key  # the real tree holds more kernel modules
 
 
 @pytest.mark.parametrize("n", [1, 3, 7, 8, 9, 16, 31, 64, 127, 128, 256, 512, 1024, 2048])
