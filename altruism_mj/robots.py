@@ -148,6 +148,15 @@ class PlanarDriver:
         caller-owned rows of the bench."""
         return self._xy_columns
 
+    @property
+    def command_columns(self) -> tuple[np.ndarray, np.ndarray] | None:
+        """The state columns :meth:`command` reads and writes: each robot's yaw (n_agents,)
+        and its x, y and yaw servo commands (n_agents, 3), for a kernel that writes the
+        commands itself (:mod:`altruism_mj.planar_commands`); None as :attr:`xy_columns`."""
+        if self._yaw_columns is None or self._ctrl_columns is None:
+            return None
+        return self._yaw_columns, self._ctrl_columns
+
     def xy(self, ids: np.ndarray | None = None) -> np.ndarray:
         """(n_envs, n_agents, 2) world position, m (rows ``ids`` only when given)."""
         columns = self._xy_columns

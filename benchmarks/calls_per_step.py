@@ -4,7 +4,8 @@ Why: issue 17 asks that at most a few calls per control step stay in Python; a s
 profile gives time shares, not counts. This runs one training of GAME (the quick config,
 BATCH runs, EPISODES each, one MuJoCo thread, compiled kernels) under cProfile, which counts
 every Python function and C builtin called (numpy's functions and methods, a kernel's
-dispatch, ``Batch.step``), and divides by the control steps: the calls of the game core's
+dispatch, ``Batch.step``), and divides by the control steps: the calls of the game's fused
+control step (``step`` of a ``training/games/<game>/control.py``) or else of its core's
 ``advance`` (or, in a core without it, ``step``), one per control step of the batch.
 
     python benchmarks/calls_per_step.py stag_hunt 4 100 [--top 25]
@@ -22,9 +23,10 @@ from pathlib import Path
 import numpy as np
 from training_rate import quick_batch  # this folder is the script's first import path
 
-#: the game cores' per-control-step entry points, one call each per control step of the
-#: batch: the compiled seam's ``advance`` or, in a core without it (an older commit), ``step``
-STEP_NAMES = ("advance", "step")
+#: the per-control-step entry points, one call each per control step of the batch, the first
+#: found counted: the fused control step, the core's compiled seam ``advance`` or, in a core
+#: without it (an older commit), its ``step``; each (the file's name, the function's)
+ENTRIES = (("control.py", "step"), ("core.py", "advance"), ("core.py", "step"))
 
 
 def main() -> None:
@@ -37,13 +39,14 @@ def main() -> None:
     learning.train(exp, genes, np.random.SeedSequence(1).spawn(args.batch))
     profile.disable()
     stats = pstats.Stats(profile).stats  # type: ignore[attr-defined]
-    entries: dict[str, int] = {}
+    entries: dict[tuple[str, str], int] = {}
     for (path, _, name), (calls, *_rest) in stats.items():
-        if name in STEP_NAMES and "/games/" in path and path.endswith("core.py"):
-            entries[name] = entries.get(name, 0) + calls
-    steps = next((entries[name] for name in STEP_NAMES if name in entries), 0)
+        entry = (Path(path).name, name)
+        if entry in ENTRIES and "/games/" in path:
+            entries[entry] = entries.get(entry, 0) + calls
+    steps = next((entries[entry] for entry in ENTRIES if entry in entries), 0)
     if not steps:
-        raise SystemExit("no control steps counted: the core has neither advance() nor step()")
+        raise SystemExit("no control steps counted: no fused step, no core advance() or step()")
     total = sum(primitive for primitive, *_rest in stats.values())
     print(f"{args.game} batch {args.batch}, {args.episodes} episodes: {steps} control steps")
     print(f"{total / steps:.1f} Python-level calls per control step ({total} in all)")

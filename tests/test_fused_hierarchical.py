@@ -6,7 +6,8 @@ in two kernels around numpy's trigonometry, the physics, the rules kernels, no `
 built), the HLP's decisions and episode ends in one kernel each (``kernels.decide``,
 ``kernels.finish``) and the trainer's episode bookkeeping in one (``episodes.end_games``);
 with ``"numpy"`` through
-``step`` and the numpy HLP. Both must give the same bytes.
+``step`` and the numpy HLP. Both must give the same bytes. The stag hunt's training fuses the
+whole control step (:mod:`training.games.stag_hunt.control`): the same bytes again.
 """
 
 from __future__ import annotations
@@ -21,9 +22,11 @@ from altruism_mj.compiled_step import CompiledGameStep
 from altruism_mj.contract import PlanarAction
 from altruism_mj.games.room.core import RoomBatch, RoomConfig, door_heading
 from altruism_mj.games.stag_hunt import StagHuntBatch, StagHuntConfig
+from altruism_mj.games.stag_hunt import rules as stag_rules
 from tests.test_kernels import GRIDS, inputs, same
 from training.games.room.learning import RoomExperiment
 from training.games.room.learning import task as room_task
+from training.games.stag_hunt.control import StagHuntControl
 from training.games.stag_hunt.learning import StagHuntExperiment
 from training.games.stag_hunt.learning import task as stag_task
 from training.learners.episodes import deciding_slots
@@ -352,3 +355,77 @@ def test_the_compiled_hierarchical_training_is_the_numpy_training(game):
     for name in ("actor", "critic", "success", "episode_steps"):
         assert same(getattr(compiled, name), getattr(reference, name)), name
     assert compiled.env_steps == reference.env_steps
+    steps = reference.episode_steps
+    assert len(set(steps.sum(axis=1))) == len(steps)  # the runs end apart: masked steps ran
+
+
+def test_the_fused_stag_hunt_step_is_the_parts(monkeypatch):
+    """The stag hunt's fused control step against the same training through the parts (the
+    task without ``fused``, every part compiled): the same bytes, the fused step having played
+    every control step."""
+    exp = StagHuntExperiment()
+    llp = dataclasses.replace(exp.learner.llp, episodes=40, cache="")
+    exp = dataclasses.replace(exp, learner=dataclasses.replace(exp.learner, llp=llp))
+    task = stag_task(exp)
+    played: dict[str, int] = {"fused": 0, "parts": 0}
+
+    def counted(method, path):
+        def call(*args):
+            played[path] += 1
+            return method(*args)
+
+        return call
+
+    monkeypatch.setattr(StagHuntControl, "step", counted(StagHuntControl.step, "fused"))
+    monkeypatch.setattr(StagHuntBatch, "advance", counted(StagHuntBatch.advance, "parts"))
+    fused = _trained(task, "numba", 40)
+    assert played["fused"] > 0 and played["parts"] == 0
+    parts = _trained(dataclasses.replace(task, fused=None), "numba", 40)
+    assert played["parts"] == played["fused"]  # the same control steps, each path its own
+    for name in ("actor", "critic", "success", "episode_steps"):
+        assert same(getattr(fused, name), getattr(parts, name)), name
+    assert fused.env_steps == parts.env_steps
+
+
+def test_the_compiled_stag_hunt_restart_is_its_reset():
+    """``rules.reset_rows`` (the fused step's restart) writes what ``reset`` writes."""
+    n, rng = 6, np.random.default_rng(4)
+    config = StagHuntConfig()
+    reset, compiled = StagHuntBatch(n, config), StagHuntBatch(n, config)
+    starts = reset.sample_starts(rng, 2 * 5).reshape(2, 5, 3, 2)
+    played = (  # a state, steps and commitments to undo, the same in both
+        rng.standard_normal(reset.sim.state.shape),
+        rng.integers(0, 50, n),
+        rng.integers(0, 3, (n, 3)),
+        rng.integers(-1, 50, (n, 3)),
+    )
+    for env in (reset, compiled):
+        env.sim.state[:], env.steps[:], env.committed[:], env.arrival_step[:] = played
+    rows = compiled.compiled_rows()
+    assert rows is not None
+    games, runs, episodes = np.array([0, 3, 4]), np.array([1, 0, 1]), np.array([4, 2, 0])
+    reset.reset(games, starts[runs, episodes])
+    stag_rules.reset_rows(rows.state, rows.reset_row, rows.xy_columns, rows.origin, games,
+                          starts, runs, episodes, rows.steps, rows.committed,
+                          rows.arrival_step)  # fmt: skip
+    assert same(reset.sim.state, compiled.sim.state)
+    for name in ("steps", "committed", "arrival_step"):
+        assert same(getattr(reset, name), getattr(compiled, name)), name
+    assert same(reset.agent_xy(), compiled.agent_xy())
+
+
+def test_a_diverging_fused_stag_hunt_training_names_the_run():
+    """A non-finite reward (w = NaN) reaches the HLPs' TD steps inside the fused step's
+    kernels; the error is the one the numpy path raises, naming the run."""
+    exp = StagHuntExperiment()
+    llp = dataclasses.replace(exp.learner.llp, episodes=40, cache="")
+    exp = dataclasses.replace(
+        exp,
+        learner=dataclasses.replace(exp.learner, llp=llp, games_per_run=2),
+        train=dataclasses.replace(exp.train, episodes=4),
+    )
+    genes = [dict.fromkeys(("gamma_nora", "gamma_jean", "gamma_ivan", "w", "sigma"), 0.5),
+             {"gamma_nora": 0.9, "gamma_jean": 0.9, "gamma_ivan": 0.9, "w": float("nan"),
+              "sigma": 0.5}]  # fmt: skip
+    with pytest.raises(TrainingDiverged, match=r"run 1 \(genes .*non-finite TD error"):
+        train_hierarchical(stag_task(exp), genes, np.random.SeedSequence(0).spawn(2))

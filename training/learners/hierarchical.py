@@ -519,7 +519,7 @@ class HighLevelPolicy:
         self.collected = np.zeros(n_slots)
         self.output = np.zeros(n_slots)  # the output last taken by each slot
         self.decisions = 0  # decision rounds so far, to name where a training diverged
-        self._kept: tuple[np.ndarray, ...] | None = None  # see _kernel_tables
+        self._kept: tuple[Any, ...] | None = None  # see _kernel_tables
         self.describe: Callable[[np.ndarray], str] = lambda slots: (
             f"learner(s) {sorted({int(x) for x in self.learner[slots]})}"
         )
@@ -566,41 +566,22 @@ class HighLevelPolicy:
     def _decide_compiled(self, obs: np.ndarray, deciding: np.ndarray, noise: np.ndarray):
         """:meth:`decide` while learning, in one kernel (``kernels.decide``): the same numbers,
         and the same errors, raised here from what the kernel reports."""
-        facl, core = self.facl, self.facl.core
-        lo, hi = core.output_limits
-        ranked = self.order is not None
-        kept = self._kept  # the flattened tables and the error report (see _kernel_tables)
+        core = self.facl.core
+        kept = self._kept  # the kernels' arguments (see _kernel_tables), checked inline
         if kept is None or kept[0] is not core.actor or kept[1] is not core.critic:
             kept = self._kernel_tables()
-        _, _, actor, critic, failed_values, failed_slots = kept
         k = core._kernels.decide(
-            obs if obs.dtype == np.float64 else obs.astype(np.float64),
-            deciding,
-            noise,
-            *facl.grid.kernel_args,
-            self.learner,
-            facl.n_rules,
-            actor,
-            critic,
-            core.gamma,
-            core.sigma,
-            core.alpha,
-            core.beta,
-            float(lo),
-            float(hi),
-            core.clip_exploration,
-            self.order if ranked else self.learner,
-            ranked,
-            self.flat,
-            self.strength,
-            self.exploration,
-            self.pending,
-            self.collected,
-            self.output,
-            failed_values,
-            failed_slots,
+            obs if obs.dtype == np.float64 else obs.astype(np.float64), deciding, noise, *kept[2]
         )
+        self.decided(k)
+        return self.output
+
+    def decided(self, k: int) -> None:
+        """The bookkeeping after the compiled ``decide`` (``kernels.decide``) returned ``k``,
+        here or inside a fused control step: one more decision round where slots decided, or
+        the error the numpy path raises where the kernel reported non-finite values."""
         if k < 0:  # a non-finite TD error, or output (see the kernel)
+            failed_values, failed_slots = self._failure_report()
             n_slots = len(self.learner)
             outputs = k < -1 - n_slots
             bad = -1 - k - (n_slots if outputs else 0)
@@ -608,7 +589,20 @@ class HighLevelPolicy:
             self._check(failed_values[:bad], failed_slots[:bad], what)
         if k:
             self.decisions += 1
-        return self.output
+
+    def _failure_report(self) -> tuple[np.ndarray, np.ndarray]:
+        """Where the compiled decide and finish report non-finite values: (values, slots)."""
+        if self._kept is None:
+            self._kernel_tables()
+        assert self._kept is not None
+        return self._kept[4]
+
+    def finished(self, k: int) -> None:
+        """The error the numpy path raises where the compiled ``finish`` (``kernels.finish``)
+        returned ``k`` < 0, here or inside a fused control step."""
+        if k < 0:  # a non-finite TD error (see the kernel)
+            failed_values, failed_slots = self._failure_report()
+            self._check(failed_values[: -1 - k], failed_slots[: -1 - k], "TD error")
 
     def finish(self, ending: np.ndarray) -> None:
         """Terminal TD step (V(s') = 0) for the slots in ``ending`` that have a decision open."""
@@ -621,15 +615,39 @@ class HighLevelPolicy:
         self.pending[ending] = False
         self.collected[ending] = 0.0
 
-    def _kernel_tables(self) -> tuple[np.ndarray, ...]:
-        """What the compiled decide and finish write besides the bookkeeping, kept in
-        ``_kept`` while the learner's tables are the same arrays (the callers check, so that
-        a decision round is a few calls): the actor and critic, the two flattened (views),
-        and the error report (values, slots)."""
-        core, n_slots = self.facl.core, len(self.learner)
-        report = (np.empty(n_slots), np.empty(n_slots, dtype=np.int64))
-        flat = (core.actor.reshape(-1), core.critic.reshape(-1))
-        self._kept = (core.actor, core.critic, *flat, *report)
+    def kernel_arguments(self) -> tuple[tuple[Any, ...], tuple[Any, ...]]:
+        """The arguments of the compiled ``decide`` after its first three (the inputs, the
+        deciding mask, the noise) and of ``finish`` after its first (the ending mask), for a
+        fused control step that calls them inside its own kernel: the same arrays while the
+        learner's tables are."""
+        kept = self._kept
+        core = self.facl.core
+        if kept is None or kept[0] is not core.actor or kept[1] is not core.critic:
+            kept = self._kernel_tables()
+        return kept[2], kept[3]
+
+    def _kernel_tables(self) -> tuple[Any, ...]:
+        """The compiled decide's and finish's arguments besides their inputs, kept in ``_kept``
+        while the learner's tables are the same arrays (the callers check, so that a decision
+        round is a few calls): (actor, critic, decide's, finish's, the error report). Every
+        array among them is written in place."""
+        facl, core, n_slots = self.facl, self.facl.core, len(self.learner)
+        failed = (np.empty(n_slots), np.empty(n_slots, dtype=np.int64))  # values, slots
+        actor, critic = core.actor.reshape(-1), core.critic.reshape(-1)
+        lo, hi = core.output_limits
+        ranked = self.order is not None
+        rank = self.order if self.order is not None else self.learner
+        bookkeeping = (self.flat, self.strength, self.exploration, self.pending, self.collected)
+        decide = (
+            *facl.grid.kernel_args, self.learner, facl.n_rules, actor, critic, core.gamma,
+            core.sigma, core.alpha, core.beta, float(lo), float(hi), core.clip_exploration,
+            rank, ranked, *bookkeeping, self.output, *failed,
+        )  # fmt: skip
+        finish = (
+            self.learner, rank, ranked, actor, critic, core.gamma, core.alpha, core.beta,
+            *bookkeeping, *failed,
+        )  # fmt: skip
+        self._kept = (core.actor, core.critic, decide, finish, failed)
         return self._kept
 
     def _finish_compiled(self, ending: np.ndarray) -> None:
@@ -638,28 +656,7 @@ class HighLevelPolicy:
         kept = self._kept  # as in _decide_compiled
         if kept is None or kept[0] is not core.actor or kept[1] is not core.critic:
             kept = self._kernel_tables()
-        _, _, actor, critic, failed_values, failed_slots = kept
-        ranked = self.order is not None
-        k = core._kernels.finish(
-            np.asarray(ending, dtype=np.bool_),
-            self.learner,
-            self.order if ranked else self.learner,
-            ranked,
-            actor,
-            critic,
-            core.gamma,
-            core.alpha,
-            core.beta,
-            self.flat,
-            self.strength,
-            self.exploration,
-            self.pending,
-            self.collected,
-            failed_values,
-            failed_slots,
-        )
-        if k < 0:  # a non-finite TD error (see the kernel)
-            self._check(failed_values[: -1 - k], failed_slots[: -1 - k], "TD error")
+        self.finished(core._kernels.finish(np.asarray(ending, dtype=np.bool_), *kept[3]))
 
     def _td(
         self, slots: np.ndarray, flat_next: np.ndarray | None, strength_next: np.ndarray | None

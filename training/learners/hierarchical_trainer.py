@@ -27,6 +27,7 @@ from typing import Any, Generic, Protocol, TypeVar
 import numpy as np
 from mujoco import MjModel
 
+from altruism_mj.compiled_step import StepOutcome
 from altruism_mj.config import setting
 from altruism_mj.contract import Policy
 from altruism_mj.play import Episodes, play
@@ -126,6 +127,42 @@ class GameStep(Protocol):
 
 
 @dataclass(frozen=True)
+class ControlLoop:
+    """What of the trainer's loop a fused control step reads (:class:`FusedControl`): every
+    array is the trainer's own, written in place as the training goes."""
+
+    decision_steps: int  # control steps between two decisions of an agent
+    live: np.ndarray  # (n_envs,) bool: the games still playing
+    noise: np.ndarray  # (NOISE_BLOCK, n_envs * agents): row t is the t-th step's HLP noise
+    starts: np.ndarray  # (runs, episodes, agents, 2) every run's training starts
+    restart: tuple[np.ndarray, np.ndarray, np.ndarray]  # the games, runs, episodes to restart
+
+
+class FusedControl(Protocol):
+    """A hierarchical game's whole training control step in a few compiled calls: the HLPs'
+    decisions and choices, the LLPs' headings, the physics, the rules, and at a game's end the
+    HLPs' collected rewards and terminal TD steps (:attr:`HierarchicalTask.fused`). The numbers
+    are those of the task's parts, bit for bit."""
+
+    #: the last step's terminated, truncated and success (its reward already collected)
+    outcome: StepOutcome
+
+    def step(self, noise_row: int, ids: np.ndarray, n_live: int, /) -> int:
+        """One control step of games ``ids`` (``n_live`` of them), noise row ``noise_row``
+        of :attr:`ControlLoop.noise`; returns how many games ended. Raises the HLP's errors."""
+        ...
+
+    def restart(self, n_restart: int, /) -> None:
+        """Reset the first ``n_restart`` games of :attr:`ControlLoop.restart` to their next
+        starts, as the core's ``reset`` does."""
+        ...
+
+
+#: (env, hlp, llps, loop) -> a game's fused control step on that batch, or None
+FusedFactory = Callable[[Any, HighLevelPolicy, LowLevelPolicies, ControlLoop], FusedControl | None]
+
+
+@dataclass(frozen=True)
 class HierarchicalTask:
     """What one hierarchical game says about its training; the loop is shared.
 
@@ -154,6 +191,10 @@ class HierarchicalTask:
     #: how many games ended, the step's outcome in ``env.last_step``. Used when the learner's
     #: kernels are compiled; None: ``step`` always
     advance: Callable[[Any, np.ndarray, np.ndarray, np.ndarray], int] | None = None
+    #: the whole control step fused (:class:`FusedControl`), used when the learner's kernels
+    #: are compiled: (env, hlp, llps, loop) -> the fused step, or None where this batch cannot
+    #: (then ``advance`` or ``step``); None: never
+    fused: FusedFactory | None = None
     #: where agents share an HLP: False, the TD steps of one decision round are computed from
     #: the weights before it and summed; True, agent 0's step first, then agent 1's from the
     #: weights agent 0 left, and so on (games side by side are still summed)
@@ -249,38 +290,48 @@ def train_hierarchical(
     restart_buffers = tuple(np.empty(n_envs, dtype=np.int64) for _ in range(3))
     restart_games, restart_runs, restart_episodes = restart_buffers
     deciding = np.zeros(n_envs * agents, dtype=bool)
+    fused = None
+    if advance is not None and task.fused is not None:
+        loop = ControlLoop(decision_steps, live, noise_rows, starts, restart_buffers)  # type: ignore[arg-type]
+        fused = task.fused(env, hlp, llps, loop)
 
     while n_live:
         if noise_pos == NOISE_BLOCK:
             for r, rng in enumerate(streams):  # once per NOISE_BLOCK steps, not per step
                 noise[:, r] = rng.standard_normal((NOISE_BLOCK, per_run * agents))
             noise_pos = 0
-        if kernels is not None:  # who decides, in one compiled call
-            if kernels.deciding_slots(env.steps, decision_steps, live, task.free(env), deciding):
-                out = hlp.decide(task.observe(env), deciding, noise_rows[noise_pos])
-                choice = task.choose(out)
+        step: GameStep | StepOutcome
+        if fused is not None:  # the whole step, rewards and terminal TD steps in it
+            any_done = fused.step(noise_pos, ids, n_live) > 0
+            step = fused.outcome
         else:
-            due = env.steps % decision_steps == 0  # most steps, no game is at a decision
-            if np.count_nonzero(due):
-                deciding = (live & due)[:, None] & task.free(env)
-                if np.count_nonzero(deciding):
-                    obs = task.observe(env)
-                    out = hlp.decide(obs, deciding.ravel(), noise_rows[noise_pos])
+            if kernels is not None:  # who decides, in one compiled call
+                free = task.free(env)
+                if kernels.deciding_slots(env.steps, decision_steps, live, free, deciding):
+                    out = hlp.decide(task.observe(env), deciding, noise_rows[noise_pos])
                     choice = task.choose(out)
+            else:
+                due = env.steps % decision_steps == 0  # most steps, no game is at a decision
+                if np.count_nonzero(due):
+                    deciding = (live & due)[:, None] & task.free(env)
+                    if np.count_nonzero(deciding):
+                        obs = task.observe(env)
+                        out = hlp.decide(obs, deciding.ravel(), noise_rows[noise_pos])
+                        choice = task.choose(out)
+            heading = task.heading(llps, env, choice)
+            if advance is not None:
+                any_done = advance(env, heading, choice, ids) > 0
+                step = env.last_step
+            else:
+                step = task.step(env, heading, choice, ids)
+                any_done = bool(np.count_nonzero(step.terminated | step.truncated))
+            if task.rewards_every_step or any_done:
+                hlp.collect(step.reward.ravel())
+            if any_done:
+                hlp.finish((step.terminated | step.truncated).repeat(agents))  # the method
         noise_pos += 1
-        heading = task.heading(llps, env, choice)
-        if advance is not None:
-            any_done = advance(env, heading, choice, ids) > 0
-            step = env.last_step
-        else:
-            step = task.step(env, heading, choice, ids)
-            any_done = bool(np.count_nonzero(step.terminated | step.truncated))
         env_steps += n_live * substeps
-        if task.rewards_every_step or any_done:
-            hlp.collect(step.reward.ravel())
         if any_done:
-            done = step.terminated | step.truncated
-            hlp.finish(done.repeat(agents))  # the method: np.repeat wraps it
             if kernels is not None:  # end_games in one compiled call: the same bookkeeping
                 ended, n_restart, stopped = kernels.end_games(
                     step.terminated,
@@ -300,6 +351,7 @@ def train_hierarchical(
                 restart_run = restart_runs[:n_restart]
                 restart_episode = restart_episodes[:n_restart]
             else:
+                done = step.terminated | step.truncated
                 ended, restart, restart_run, restart_episode, stopped = end_games(
                     done, step.success, env.steps, episodes, run_of_env, episode_of_env,
                     next_start, success, episode_steps, live,
@@ -311,7 +363,10 @@ def train_hierarchical(
                 ids = live.nonzero()[0]
                 n_live = len(ids)
             if n_restart:
-                env.reset(restart, starts[restart_run, restart_episode])
+                if fused is not None:  # the first n_restart of restart_buffers, compiled
+                    fused.restart(n_restart)
+                else:
+                    env.reset(restart, starts[restart_run, restart_episode])
 
     shape = (runs, per, -1) if per > 1 else (runs, -1)
     return TrainedBatch(

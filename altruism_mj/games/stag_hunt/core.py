@@ -230,6 +230,32 @@ class StagHuntStep(GameStep):
     arrived: np.ndarray = None  # type: ignore[assignment]  # (n_envs, 3) committed in this step
 
 
+@dataclass(frozen=True)
+class StagHuntRows:
+    """What compiled code needs to play a stag hunt control step in the state rows itself: the
+    driver's columns, the rules' state and numbers, and the outputs :attr:`StagHuntBatch.last_step`
+    reads (:meth:`StagHuntBatch.compiled_rows`). Every array is the core's own, written in
+    place by the kernels (:mod:`altruism_mj.games.stag_hunt.rules`)."""
+
+    state: np.ndarray  # (n, nstate) the simulations' state rows
+    reset_row: np.ndarray  # (nstate,) the row of a model-default reset
+    xy_columns: np.ndarray  # (3, 2) each robot's x and y slide; + origin: the position
+    origin: np.ndarray  # (3, 2)
+    yaw_columns: np.ndarray  # (3,) each robot's yaw
+    ctrl_columns: np.ndarray  # (3, 3) each robot's x, y and yaw servo commands
+    speed: float
+    goals: np.ndarray  # (2, 2) the stag's and the berries' positions
+    committed: np.ndarray  # (n, 3)
+    arrival_step: np.ndarray  # (n, 3)
+    steps: np.ndarray  # (n,)
+    w: np.ndarray  # (n,) the self-interest weights
+    rule_numbers: tuple[int, float, float, int, float, float]  # the rules kernels' numbers
+    stepping: np.ndarray  # (n,) bool scratch: the stepping games' mask
+    arrived: np.ndarray  # (n, 3) bool: who committed in the last step
+    values: np.ndarray  # (N_VALUES, n, 3): row REWARD is last_step.reward
+    flags: np.ndarray  # (3, n) bool: terminated, truncated, success
+
+
 @functools.cache
 def _rules() -> ModuleType:
     """The compiled rules (:mod:`altruism_mj.games.stag_hunt.rules`), imported on first use: numba's
@@ -334,11 +360,7 @@ class StagHuntBatch(PlanarLockstep):
         success in :attr:`last_step` (the
         :class:`~altruism_mj.compiled_step.CompiledGameStep` seam). Returns how many games
         ended."""
-        if self.last_step is None:
-            rules = _rules()
-            self._values = np.zeros((rules.N_VALUES, self.n_envs, 3))
-            self._flags = np.zeros((3, self.n_envs), dtype=bool)
-            self.last_step = StepOutcome(self._values[rules.REWARD], *self._flags)
+        self._outcome()
         if self.kernels != "numba":
             step = self.step(heading, ids)
             self._values[_rules().REWARD] = step.reward
@@ -393,6 +415,46 @@ class StagHuntBatch(PlanarLockstep):
         self._xy_spare = x0
         self.keep_positions(x1)
         return ended
+
+    def compiled_rows(self) -> StagHuntRows | None:
+        """The core's arrays for a control step played in compiled code that writes the state
+        rows itself (the hierarchical trainer's fused step); None where the driver reads and
+        drives through its own accessors. Its outputs are :attr:`last_step`'s arrays. The
+        arrays are the core's until it is reset or stepped otherwise: ``w`` as set before."""
+        driver = self._rows
+        columns = None if driver is None else driver.command_columns
+        if driver is None or self._xy_columns is None or columns is None:
+            return None
+        self._outcome()
+        self.forget_positions()  # the compiled step reads them itself and keeps none
+        return StagHuntRows(
+            self.sim.state,
+            self._reset_row,
+            self._xy_columns,
+            driver.origin,
+            *columns,
+            float(self.config.speed),
+            self.goals,
+            self.committed,
+            self.arrival_step,
+            self.steps,
+            self.w,
+            self._rule_numbers,
+            self._stepping_mask,
+            self._arrived,
+            self._values,
+            self._flags,
+        )
+
+    def _outcome(self) -> StepOutcome:
+        """:attr:`last_step`, its arrays made at the first call (the rules module imports
+        numba) and overwritten by each compiled step."""
+        if self.last_step is None:
+            rules = _rules()
+            self._values = np.zeros((rules.N_VALUES, self.n_envs, 3))
+            self._flags = np.zeros((3, self.n_envs), dtype=bool)
+            self.last_step = StepOutcome(self._values[rules.REWARD], *self._flags)
+        return self.last_step
 
     def _stepping(self, ids: np.ndarray | None) -> np.ndarray | None:
         """The (n_envs,) mask of ``ids``, or None when every game steps (ids sorted, unique)."""

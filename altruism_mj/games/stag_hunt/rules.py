@@ -189,6 +189,40 @@ def rules_after_physics(
     return ended
 
 
+@kernel
+def reset_rows(
+    state: np.ndarray,
+    reset_row: np.ndarray,
+    xy_columns: np.ndarray,
+    origin: np.ndarray,
+    ids: np.ndarray,
+    starts: np.ndarray,
+    runs: np.ndarray,
+    episodes: np.ndarray,
+    steps: np.ndarray,
+    committed: np.ndarray,
+    arrival_step: np.ndarray,
+) -> None:
+    """:meth:`StagHuntBatch.reset <altruism_mj.games.stag_hunt.core.StagHuntBatch.reset>` of
+    games ``ids`` in one call: game ``ids[k]`` to the model's default state row
+    (``reset_row``), its robots at ``starts[runs[k], episodes[k]]`` (starts (runs, episodes,
+    3, 2)) as the driver's ``place`` writes them, no step played and nobody committed.
+
+    Why: a batch of stag hunts restarts a game in about every other control step, and the
+    numpy reset (the gather of the starts, the row copy, the fancy-indexed writes) was a dozen
+    calls each time."""
+    for k in range(ids.shape[0]):
+        e = ids[k]
+        for c in range(state.shape[1]):
+            state[e, c] = reset_row[c]
+        for a in range(3):
+            for c in range(2):
+                state[e, xy_columns[a, c]] = starts[runs[k], episodes[k], a, c] - origin[a, c]
+            committed[e, a] = _NONE
+            arrival_step[e, a] = -1
+        steps[e] = 0
+
+
 def compile_all() -> None:
     """Compile (or load from the disk cache) the kernels for their signatures in the core."""
     x = np.zeros((1, 3, 2))
@@ -201,3 +235,6 @@ def compile_all() -> None:
                         False, flags[0], x, x.copy(), np.zeros((2, 2)), committed,
                         committed.copy(), ids.copy(), np.zeros(1), 1, 1.0, 1.0, 1, 1.0, 1.0,
                         arrived, values, flags)  # fmt: skip
+    reset_rows(np.zeros((1, 4)), np.zeros(4), np.zeros((3, 2), np.int64), np.zeros((3, 2)),
+               ids, np.zeros((1, 1, 3, 2)), ids, ids, ids.copy(), committed,
+               committed.copy())  # fmt: skip

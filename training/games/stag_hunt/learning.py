@@ -141,7 +141,21 @@ def task(exp: StagHuntExperiment) -> HierarchicalTask:
         heading=lambda llps, env, choice: llps.heading(choice, env.positions_now()),
         step=lambda env, heading, choice, ids: env.step(heading, ids),
         advance=lambda env, heading, choice, ids: env.advance(heading, ids),
+        fused=fused_step,
     )
+
+
+def fused_step(
+    env: StagHuntBatch,
+    hlp: hierarchical.HighLevelPolicy,
+    llps: LowLevelPolicies,
+    loop: hierarchical_trainer.ControlLoop,
+) -> hierarchical_trainer.FusedControl | None:
+    """The whole control step in two kernels (:mod:`training.games.stag_hunt.control`,
+    imported here: it compiles or loads its kernels)."""
+    from training.games.stag_hunt.control import StagHuntControl
+
+    return StagHuntControl.of(env, hlp, llps, loop)
 
 
 #: train(exp, genes, seeds, progress=None); actor and critic come back (runs, 3, n_rules)
