@@ -47,6 +47,22 @@ def command_inputs(
             speeds[e, a] = speed * (1.0 if moving[e, a] else 0.0)
 
 
+def trigonometry(
+    heading: np.ndarray,
+    rotation: np.ndarray,
+    turn_angle: np.ndarray,
+    cos_heading: np.ndarray,
+    sin_heading: np.ndarray,
+) -> None:
+    """What numpy computes between :func:`command_inputs` and :func:`write_commands`, in place:
+    ``rotation`` to ``exp(rotation)``, the wrapped turn ``turn_angle`` (``np.angle``'s own
+    arithmetic), the heading's cosine and sine. numpy, not a kernel: see the module docstring."""
+    np.exp(rotation, out=rotation)
+    np.arctan2(rotation.imag, rotation.real, out=turn_angle)
+    np.cos(heading, out=cos_heading)
+    np.sin(heading, out=sin_heading)
+
+
 @kernel
 def write_commands(
     state: np.ndarray,

@@ -149,6 +149,12 @@ class PlanarDriver:
         return self._xy_columns
 
     @property
+    def velocity_columns(self) -> np.ndarray | None:
+        """(n_agents, 2) the state columns of each robot's x and y slide velocities, for a
+        kernel that reads them itself; None as :attr:`xy_columns`."""
+        return self._velocity_columns
+
+    @property
     def command_columns(self) -> tuple[np.ndarray, np.ndarray] | None:
         """The state columns :meth:`command` reads and writes: each robot's yaw (n_agents,)
         and its x, y and yaw servo commands (n_agents, 3), for a kernel that writes the
@@ -258,17 +264,11 @@ class PlanarDriver:
         rotation, turn_angle, cos_heading, sin_heading = buffers
         speeds = np.empty(heading.shape)  # returned: the caller may keep it
         commands.command_inputs(state, self._yaw_columns, heading, moving, speed, rotation, speeds)
-        np.exp(rotation, out=rotation)
-        np.arctan2(rotation.imag, rotation.real, out=turn_angle)  # np.angle's own arithmetic
+        commands.trigonometry(heading, rotation, turn_angle, cos_heading, sin_heading)
         commands.write_commands(
-            state,
-            self._ctrl_columns,
-            self._yaw_columns,
-            speeds,
-            np.cos(heading, out=cos_heading),
-            np.sin(heading, out=sin_heading),
+            state, self._ctrl_columns, self._yaw_columns, speeds, cos_heading, sin_heading,
             turn_angle,
-        )
+        )  # fmt: skip
         return speeds
 
     def _command_buffers(self, shape: tuple[int, ...]) -> tuple[np.ndarray, ...]:

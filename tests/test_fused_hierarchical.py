@@ -20,10 +20,12 @@ import pytest
 from altruism_mj import planar_commands
 from altruism_mj.compiled_step import CompiledGameStep
 from altruism_mj.contract import PlanarAction
+from altruism_mj.games.room import rules as room_rules
 from altruism_mj.games.room.core import RoomBatch, RoomConfig, door_heading
 from altruism_mj.games.stag_hunt import StagHuntBatch, StagHuntConfig
 from altruism_mj.games.stag_hunt import rules as stag_rules
 from tests.test_kernels import GRIDS, inputs, same
+from training.games.room.control import RoomControl
 from training.games.room.learning import RoomExperiment
 from training.games.room.learning import task as room_task
 from training.games.stag_hunt.control import StagHuntControl
@@ -359,14 +361,19 @@ def test_the_compiled_hierarchical_training_is_the_numpy_training(game):
     assert len(set(steps.sum(axis=1))) == len(steps)  # the runs end apart: masked steps ran
 
 
-def test_the_fused_stag_hunt_step_is_the_parts(monkeypatch):
-    """The stag hunt's fused control step against the same training through the parts (the
-    task without ``fused``, every part compiled): the same bytes, the fused step having played
-    every control step."""
-    exp = StagHuntExperiment()
+@pytest.mark.parametrize("game", ["stag_hunt", "room"])
+def test_the_fused_control_step_is_the_parts(game, monkeypatch):
+    """A game's fused control step against the same training through the parts (the task
+    without ``fused``, every part compiled): the same bytes, the fused step having played
+    every control step and the parts none."""
+    make, exp_type, core, control, episodes = {
+        "stag_hunt": (stag_task, StagHuntExperiment, StagHuntBatch, StagHuntControl, 40),
+        "room": (room_task, RoomExperiment, RoomBatch, RoomControl, 8),
+    }[game]
+    exp = exp_type()
     llp = dataclasses.replace(exp.learner.llp, episodes=40, cache="")
     exp = dataclasses.replace(exp, learner=dataclasses.replace(exp.learner, llp=llp))
-    task = stag_task(exp)
+    task = make(exp)
     played: dict[str, int] = {"fused": 0, "parts": 0}
 
     def counted(method, path):
@@ -376,15 +383,25 @@ def test_the_fused_stag_hunt_step_is_the_parts(monkeypatch):
 
         return call
 
-    monkeypatch.setattr(StagHuntControl, "step", counted(StagHuntControl.step, "fused"))
-    monkeypatch.setattr(StagHuntBatch, "advance", counted(StagHuntBatch.advance, "parts"))
-    fused = _trained(task, "numba", 40)
+    monkeypatch.setattr(control, "step", counted(control.step, "fused"))
+    monkeypatch.setattr(core, "advance", counted(core.advance, "parts"))
+    batches = []  # the trainings' cores, for their counters
+
+    def made(*args, **options):
+        batches.append(core(*args, **options))
+        return batches[-1]
+
+    task = dataclasses.replace(task, core=made)
+    fused = _trained(task, "numba", episodes)
     assert played["fused"] > 0 and played["parts"] == 0
-    parts = _trained(dataclasses.replace(task, fused=None), "numba", 40)
+    parts = _trained(dataclasses.replace(task, fused=None), "numba", episodes)
     assert played["parts"] == played["fused"]  # the same control steps, each path its own
     for name in ("actor", "critic", "success", "episode_steps"):
         assert same(getattr(fused, name), getattr(parts, name)), name
     assert fused.env_steps == parts.env_steps
+    if game == "room":  # rooms stepped a physics step at a time (robots close) ran too
+        assert batches[0].near_steps == batches[1].near_steps > 0
+        assert batches[0].late_crashes == batches[1].late_crashes
 
 
 def test_the_compiled_stag_hunt_restart_is_its_reset():
@@ -414,18 +431,52 @@ def test_the_compiled_stag_hunt_restart_is_its_reset():
     assert same(reset.agent_xy(), compiled.agent_xy())
 
 
-def test_a_diverging_fused_stag_hunt_training_names_the_run():
+def test_the_compiled_room_restart_is_its_reset():
+    """``rules.reset_rows`` (the room's fused restart) writes what ``reset`` writes."""
+    n, rng = 5, np.random.default_rng(5)
+    config = RoomConfig()
+    reset, compiled = RoomBatch(n, config), RoomBatch(n, config)
+    starts = reset.sample_starts(rng, 2 * 4).reshape(2, 4, 5, 2)
+    played = (  # a state and a game's bookkeeping to undo, the same in both
+        rng.standard_normal(reset.sim.state.shape),
+        rng.integers(0, 50, n),
+        rng.random((n, 5)) < 0.5,
+        rng.integers(-1, 5, (n, 5)),
+        rng.random((n, 5)),
+        rng.random((n, 5)),
+        rng.integers(-1, 500, (n, 5)),
+    )
+    for env in (reset, compiled):
+        (env.sim.state[:], env.steps[:], env.in_room[:], env.exit_rank[:], env.exit_time[:],
+         env.command_speed[:], env.crash_step[:]) = played  # fmt: skip
+    rows = compiled.compiled_rows()
+    assert rows is not None
+    games, runs, episodes = np.array([1, 2, 4]), np.array([1, 1, 0]), np.array([3, 0, 2])
+    reset.reset(games, starts[runs, episodes])
+    room_rules.reset_rows(rows.state, rows.reset_row, rows.xy_columns, rows.yaw_columns,
+                          rows.ctrl_columns, rows.origin, games, starts, runs, episodes,
+                          rows.steps, rows.in_room, rows.exit_rank, rows.exit_time,
+                          rows.command_speed, rows.crash_step)  # fmt: skip
+    assert same(reset.sim.state, compiled.sim.state)
+    for name in ("steps", "in_room", "exit_rank", "exit_time", "command_speed", "crash_step"):
+        assert same(getattr(reset, name), getattr(compiled, name)), name
+
+
+@pytest.mark.parametrize("game", ["stag_hunt", "room"])
+def test_a_diverging_fused_training_names_the_run(game):
     """A non-finite reward (w = NaN) reaches the HLPs' TD steps inside the fused step's
     kernels; the error is the one the numpy path raises, naming the run."""
-    exp = StagHuntExperiment()
+    make, exp_type = {"stag_hunt": (stag_task, StagHuntExperiment),
+                      "room": (room_task, RoomExperiment)}[game]  # fmt: skip
+    exp = exp_type()
     llp = dataclasses.replace(exp.learner.llp, episodes=40, cache="")
     exp = dataclasses.replace(
         exp,
         learner=dataclasses.replace(exp.learner, llp=llp, games_per_run=2),
         train=dataclasses.replace(exp.train, episodes=4),
     )
-    genes = [dict.fromkeys(("gamma_nora", "gamma_jean", "gamma_ivan", "w", "sigma"), 0.5),
-             {"gamma_nora": 0.9, "gamma_jean": 0.9, "gamma_ivan": 0.9, "w": float("nan"),
-              "sigma": 0.5}]  # fmt: skip
+    task = make(exp)
+    genes = [{**dict.fromkeys(task.gamma_genes, 0.9), "w": w, "sigma": 0.5}
+             for w in (0.5, float("nan"))]  # fmt: skip
     with pytest.raises(TrainingDiverged, match=r"run 1 \(genes .*non-finite TD error"):
-        train_hierarchical(stag_task(exp), genes, np.random.SeedSequence(0).spawn(2))
+        train_hierarchical(task, genes, np.random.SeedSequence(0).spawn(2))

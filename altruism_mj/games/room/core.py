@@ -233,6 +233,47 @@ class RoomStep(GameStep):
     deciding: np.ndarray = None  # type: ignore[assignment]  # (n_envs, 5) charged a decision
 
 
+@dataclass(frozen=True)
+class RoomRows:
+    """What compiled code needs to play a room control step in the state rows itself: the
+    driver's columns, the rules' state and numbers, and the outputs :attr:`RoomBatch.last_step`
+    reads (:meth:`RoomBatch.compiled_rows`). Every array is the core's own, written in place
+    by the kernels (:mod:`altruism_mj.games.room.rules`)."""
+
+    state: np.ndarray  # (n, nstate) the simulations' state rows
+    reset_row: np.ndarray  # (nstate,) the row of a model-default reset
+    xy_columns: np.ndarray  # (5, 2) each robot's x and y slide; + origin: the position
+    velocity_columns: np.ndarray  # (5, 2) each robot's x and y slide velocities
+    origin: np.ndarray  # (5, 2)
+    yaw_columns: np.ndarray  # (5,) each robot's yaw
+    ctrl_columns: np.ndarray  # (5, 3) each robot's x, y and yaw servo commands
+    speed: float
+    period: float  # s, a control period
+    substeps: int  # physics steps a control period
+    timestep: float  # s, a physics step
+    crash_distance: float
+    decision_steps: int
+    max_steps: int
+    exit_rewards: np.ndarray  # (5,) by exit rank
+    crash_reward: float
+    decision_cost: float
+    absent_distance: float  # the signed distance of a robot gone
+    exact: bool  # every room stepped one physics step at a time (tests)
+    in_room: np.ndarray  # (n, 5)
+    exit_rank: np.ndarray  # (n, 5)
+    exit_time: np.ndarray  # (n, 5)
+    crash_step: np.ndarray  # (n, 5)
+    command_speed: np.ndarray  # (n, 5)
+    steps: np.ndarray  # (n,)
+    w: np.ndarray  # (n,) the self-interest weights
+    park: np.ndarray  # (2, n * 5) scratch: the judges' parking lists
+    values: np.ndarray  # (N_VALUES, n, 5): row REWARD is last_step.reward
+    flags: np.ndarray  # (3, n) bool: terminated, truncated, success
+    crashed: np.ndarray  # (n, 5) bool: crashed in the last step
+    deciding: np.ndarray  # (n, 5) bool: charged a decision in the last step
+    crashed_before: np.ndarray  # (n, 5) bool: had crashed before the last step
+
+
 @functools.cache
 def _rules() -> ModuleType:
     """The compiled rules (:mod:`altruism_mj.games.room.rules`), imported on first use: numba's
@@ -607,17 +648,68 @@ class RoomBatch(PlanarLockstep):
             deciding=deciding,
         )
 
-    def advance(self, action: PlanarAction, ids: np.ndarray | None = None) -> int:
-        """:meth:`step` without building a :class:`RoomStep`: its reward, termination and
-        success in :attr:`last_step` (the
-        :class:`~altruism_mj.compiled_step.CompiledGameStep` seam). Returns how many games
-        ended."""
+    def compiled_rows(self) -> RoomRows | None:
+        """The core's arrays for a control step played in compiled code that writes the state
+        rows itself (the hierarchical trainer's fused step); None where the judges read the
+        robots through the driver. Its outputs are :attr:`last_step`'s arrays. The arrays are
+        the core's until it is reset or stepped otherwise: ``w`` as set before."""
+        driver = self._rows
+        columns = None if driver is None else driver.command_columns
+        if driver is None or columns is None or driver.xy_columns is None:
+            return None
+        velocity = driver.velocity_columns
+        assert velocity is not None  # with the xy columns
+        self._outcome()
+        self.forget_positions()  # the compiled step reads them itself and keeps none
+        cfg = self.config
+        return RoomRows(
+            self.sim.state,
+            self._reset_row,
+            driver.xy_columns,
+            velocity,
+            driver.origin,
+            *columns,
+            float(cfg.speed),
+            float(cfg.control_period),
+            self.sim.substeps,
+            float(cfg.timestep),
+            float(cfg.crash_distance),
+            self._decision_steps,
+            self._max_steps,
+            self._exit_rewards,
+            float(cfg.crash_reward),
+            float(cfg.decision_cost),
+            float(cfg.absent_distance),
+            self.exact,
+            self.in_room,
+            self.exit_rank,
+            self.exit_time,
+            self.crash_step,
+            self.command_speed,
+            self.steps,
+            self.w,
+            self._park_scratch,
+            *self._step_outputs,
+        )
+
+    def _outcome(self) -> StepOutcome:
+        """:attr:`last_step`, its arrays (values, flags, then crashed, deciding and crashed
+        before) made at the first call (the rules module imports numba) and overwritten by
+        each compiled step."""
         if self.last_step is None:
             rules, shape = _rules(), (self.n_envs, N_ROBOTS)
             values = np.zeros((rules.N_VALUES, *shape))
             flags = np.zeros((3, self.n_envs), dtype=bool)
             self._step_outputs = (values, flags, *np.zeros((3, *shape), dtype=bool))
             self.last_step = StepOutcome(values[rules.REWARD], *flags)
+        return self.last_step
+
+    def advance(self, action: PlanarAction, ids: np.ndarray | None = None) -> int:
+        """:meth:`step` without building a :class:`RoomStep`: its reward, termination and
+        success in :attr:`last_step` (the
+        :class:`~altruism_mj.compiled_step.CompiledGameStep` seam). Returns how many games
+        ended."""
+        self._outcome()
         values, flags = self._step_outputs[:2]
         if self.kernels != "numba":
             step = self.step(action, ids)

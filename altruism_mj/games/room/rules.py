@@ -306,6 +306,50 @@ def signed_distances(xy: np.ndarray, in_room: np.ndarray, absent: float, out: np
             out[e, i, N_ROBOTS - 1] = np.sqrt(0.0 + dx * dx + dy * dy)
 
 
+@kernel
+def reset_rows(
+    state: np.ndarray,
+    reset_row: np.ndarray,
+    xy_columns: np.ndarray,
+    yaw_columns: np.ndarray,
+    ctrl_columns: np.ndarray,
+    origin: np.ndarray,
+    ids: np.ndarray,
+    starts: np.ndarray,
+    runs: np.ndarray,
+    episodes: np.ndarray,
+    steps: np.ndarray,
+    in_room: np.ndarray,
+    exit_rank: np.ndarray,
+    exit_time: np.ndarray,
+    command_speed: np.ndarray,
+    crash_step: np.ndarray,
+) -> None:
+    """``RoomBatch.reset`` of rooms ``ids`` in one call: room ``ids[k]`` to the model's default
+    state row, its robots at ``starts[runs[k], episodes[k]]`` (starts (runs, episodes, 5, 2))
+    at rest facing north (the yaw and its servo's target pi / 2), as the driver's
+    ``set_pose`` writes them, every robot in the room, none exited, crashed or commanded.
+
+    Why: the numpy reset (the gather of the starts, the row copy, the pose's fancy-indexed
+    writes, the bookkeeping) is some twenty calls, in every control step where a room ends."""
+    north = np.pi / 2
+    for k in range(ids.shape[0]):
+        e = ids[k]
+        for c in range(state.shape[1]):
+            state[e, c] = reset_row[c]
+        for i in range(N_ROBOTS):
+            for d in range(2):
+                state[e, xy_columns[i, d]] = starts[runs[k], episodes[k], i, d] - origin[i, d]
+            state[e, yaw_columns[i]] = north
+            state[e, ctrl_columns[i, 2]] = north
+            in_room[e, i] = True
+            exit_rank[e, i] = -1
+            exit_time[e, i] = np.nan
+            command_speed[e, i] = 0.0
+            crash_step[e, i] = -1
+        steps[e] = 0
+
+
 def compile_all() -> None:
     """Compile (or load from the disk cache) every kernel for its signatures in the core."""
     n5 = (1, N_ROBOTS)
@@ -322,3 +366,8 @@ def compile_all() -> None:
     step_rules(one, NO_MASK, False, 1, b, i64, i64, b, b, np.zeros(1), np.zeros(N_ROBOTS), 1.0,
                1.0, b, np.zeros((N_VALUES, *n5)), np.zeros((3, 1), bool))  # fmt: skip
     signed_distances(xy, b, 1.0, np.zeros((1, N_ROBOTS, N_ROBOTS)))
+    columns = np.zeros((N_ROBOTS, 2), np.int64)
+    reset_rows(np.zeros((1, 4)), np.zeros(4), columns, np.zeros(N_ROBOTS, np.int64),
+               np.zeros((N_ROBOTS, 3), np.int64), np.zeros((N_ROBOTS, 2)), ids,
+               np.zeros((1, 1, N_ROBOTS, 2)), ids, ids, one.copy(), b, i64, f, f.copy(),
+               i64.copy())  # fmt: skip

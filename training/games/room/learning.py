@@ -241,7 +241,21 @@ def task(exp: RoomExperiment) -> HierarchicalTask:
         low_level_policies(exp),
         heading=_heading,
         advance=_advance,
+        fused=fused_step,
     )
+
+
+def fused_step(
+    env: RoomBatch,
+    hlp: hierarchical.HighLevelPolicy,
+    llps: LowLevelPolicies,
+    loop: hierarchical_trainer.ControlLoop,
+) -> hierarchical_trainer.FusedControl | None:
+    """The whole control step in a few kernels (:mod:`training.games.room.control`,
+    imported here: it compiles or loads its kernels)."""
+    from training.games.room.control import RoomControl
+
+    return RoomControl.of(env, hlp, llps, loop)
 
 
 def shared_hlp_task(
@@ -252,12 +266,13 @@ def shared_hlp_task(
     heading: Callable[[LowLevelPolicies, RoomBatch, np.ndarray], np.ndarray],
     step: Callable[..., RoomStep] = _step,
     advance: Callable[..., int] | None = None,
+    fused: hierarchical_trainer.FusedFactory | None = None,
 ) -> HierarchicalTask:
     """The room's HLP layout on a room-like ``core`` (``in_room``, 5 signed distances, stop/go
     actions): one HLP per run shared by the five robots, the robots still in the room decide,
     rewards are paid every step; ``heading(llps, env, go)`` is the go path (the contact room
     uses this with its own core and go path); ``advance`` is the core's compiled step, if it
-    has one."""
+    has one, and ``fused`` the whole control step's (:attr:`HierarchicalTask.fused`)."""
     return HierarchicalTask(
         exp,
         core,
@@ -272,6 +287,7 @@ def shared_hlp_task(
         heading=heading,
         step=step,
         advance=advance,
+        fused=fused,
         sequential=exp.learner.hlp_update == "sequential",
     )
 

@@ -24,7 +24,7 @@ from altruism_mj.games.stag_hunt import StagHuntBatch
 from altruism_mj.games.stag_hunt.core import StagHuntRows
 from altruism_mj.games.stag_hunt.rules import NO_IDS, reset_rows, rules_after_physics
 from altruism_mj.kernels import kernel
-from altruism_mj.planar_commands import command_inputs, positions, write_commands
+from altruism_mj.planar_commands import command_inputs, positions, trigonometry, write_commands
 from training.learners.episodes import deciding_slots
 from training.learners.hierarchical import HighLevelPolicy, LowLevelPolicies
 from training.learners.hierarchical_trainer import ControlLoop
@@ -185,11 +185,9 @@ class StagHuntControl:
             self.hlp.decisions += 1
         elif k < 0:
             self.hlp.decided(k)
-        np.exp(rotation, out=rotation)
-        np.arctan2(rotation.imag, rotation.real, out=turn)  # np.angle's own arithmetic
-        cos, sin = np.cos(heading, out=self._cos), np.sin(heading, out=self._sin)
-        write_commands(rows.state, rows.ctrl_columns, rows.yaw_columns, self._speeds, cos, sin,
-                       turn)  # fmt: skip
+        trigonometry(heading, rotation, turn, self._cos, self._sin)
+        write_commands(rows.state, rows.ctrl_columns, rows.yaw_columns, self._speeds, self._cos,
+                       self._sin, turn)  # fmt: skip
         masked = n_live != self.env.n_envs
         self.env.sim.step(ids if masked else None)
         ended: int = after_physics(ids if masked else NO_IDS, masked, self._rules, self._ending,
