@@ -25,9 +25,11 @@ from altruism_mj.games.room.core import RoomBatch, RoomConfig, door_heading
 from altruism_mj.games.stag_hunt import StagHuntBatch, StagHuntConfig
 from altruism_mj.games.stag_hunt import rules as stag_rules
 from tests.test_kernels import GRIDS, inputs, same
+from training.games.room import control as room_control
 from training.games.room.control import RoomControl
 from training.games.room.learning import RoomExperiment
 from training.games.room.learning import task as room_task
+from training.games.stag_hunt import control as stag_control
 from training.games.stag_hunt.control import StagHuntControl
 from training.games.stag_hunt.learning import StagHuntExperiment
 from training.games.stag_hunt.learning import task as stag_task
@@ -402,6 +404,27 @@ def test_the_fused_control_step_is_the_parts(game, monkeypatch):
     if game == "room":  # rooms stepped a physics step at a time (robots close) ran too
         assert batches[0].near_steps == batches[1].near_steps > 0
         assert batches[0].late_crashes == batches[1].late_crashes
+
+
+@pytest.mark.parametrize("game", ["stag_hunt", "room"])
+def test_the_fused_steps_warm_up_has_the_trainings_argument_types(game):
+    """``compile_all`` (the bench's compile-time probe) calls the fused step's kernels with
+    the argument types a training passes: a training after it compiles no new signature."""
+    module, rules, make, exp_type, episodes = {
+        "stag_hunt": (stag_control, stag_rules, stag_task, StagHuntExperiment, 40),
+        "room": (room_control, room_rules, room_task, RoomExperiment, 8),
+    }[game]
+    module.compile_all()
+    names = ("before_physics", "commands", "judge_far", "judge_near", "after_physics")
+    kernels = [getattr(module, name) for name in names if hasattr(module, name)]
+    kernels.append(rules.reset_rows)
+    warmed = [len(k.signatures) for k in kernels]
+    assert min(warmed) >= 1
+    exp = exp_type()
+    llp = dataclasses.replace(exp.learner.llp, episodes=40, cache="")
+    exp = dataclasses.replace(exp, learner=dataclasses.replace(exp.learner, llp=llp))
+    _trained(make(exp), "numba", episodes)
+    assert [len(k.signatures) for k in kernels] == warmed
 
 
 def test_the_compiled_stag_hunt_restart_is_its_reset():

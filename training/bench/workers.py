@@ -43,8 +43,9 @@ def prepare(learning: GameLearning, exp: Any) -> None:
     then, once per process, a training of two runs of three episodes, so that the kernels'
     first calls (loading or compiling them; the bench reports it apart) are not timed as
     training: two runs, so that a run finishing before the other masks it, and three
-    episodes, so that a flat game restarts. A GA worker pays it once per tune, not once per
-    batch."""
+    episodes, so that a flat game restarts (a hierarchical one plays them one game a run at a
+    time: its restarts have kernels of their own). A GA worker pays it once per tune, not
+    once per batch."""
     llps = getattr(import_module(learning.train.__module__), "low_level_policies", None)
     if llps is not None:
         llps(exp)
@@ -52,6 +53,8 @@ def prepare(learning: GameLearning, exp: Any) -> None:
     if key not in _WARMED:
         _WARMED.add(key)
         warm = replace(exp, train=replace(exp.train, episodes=3, threads=1))
+        if hasattr(exp.learner, "games_per_run"):  # one game a run: its games restart too
+            warm = replace(warm, learner=replace(exp.learner, games_per_run=1))
         genes = {g: float(getattr(exp.hyper, g)) for g in learning.genes}
         learning.train(warm, [genes] * 2, np.random.SeedSequence(0).spawn(2))
 

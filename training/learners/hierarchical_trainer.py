@@ -162,6 +162,42 @@ class FusedControl(Protocol):
 FusedFactory = Callable[[Any, HighLevelPolicy, LowLevelPolicies, ControlLoop], FusedControl | None]
 
 
+def warm_fused(
+    fused: FusedFactory,
+    env: Any,
+    grid: FuzzyGrid,
+    slot_learner: np.ndarray,
+    llp_grid: FuzzyGrid,
+    n_llps: int,
+) -> FusedControl:
+    """One fused control step and one restart of ``env`` (a core of one game) with zero
+    tables, the HLPs over ``grid`` (agent a uses learner ``slot_learner[a]``) and ``n_llps``
+    LLPs over ``llp_grid``: the first calls of the fused step's kernels with the trainer's
+    argument types, which compile them or load them from the cache (a game's control module's
+    ``compile_all``; the bench times it). Returns the fused step, for kernels it calls only
+    sometimes."""
+    agents, learners = len(slot_learner), int(np.max(slot_learner)) + 1
+    facl = SlotFACL(
+        grid, learners, gamma=np.full(learners, 0.9), sigma=np.full(learners, 0.5),
+        alpha=0.1, beta=0.05, output_limits=(-1.0, 1.0), kernels="numba",
+    )  # fmt: skip
+    hlp = HighLevelPolicy(facl, np.asarray(slot_learner, dtype=np.int64))
+    names = tuple(f"llp {k}" for k in range(n_llps))
+    llps = LowLevelPolicies(
+        llp_grid, np.zeros((n_llps, llp_grid.n_rules)), np.zeros(n_llps), names, kernels="numba"
+    )
+    starts = env.sample_starts(np.random.default_rng(0), 2)[None]  # (1 run, 2 episodes, ...)
+    env.reset(np.arange(1), starts[0, :1])
+    restart = (np.zeros(1, np.int64), np.zeros(1, np.int64), np.ones(1, np.int64))
+    loop = ControlLoop(1, np.ones(1, dtype=bool), np.zeros((1, agents)), starts, restart)
+    control = fused(env, hlp, llps, loop)
+    if control is None:
+        raise ValueError(f"{type(env).__name__} offers no fused step to warm")
+    control.step(0, np.arange(1), 1)
+    control.restart(1)
+    return control
+
+
 @dataclass(frozen=True)
 class HierarchicalTask:
     """What one hierarchical game says about its training; the loop is shared.

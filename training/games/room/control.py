@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from altruism_mj.games.room import RoomBatch
+from altruism_mj.games.room import RoomBatch, RoomConfig
 from altruism_mj.games.room.core import CRASH_PARK, EXIT_PARK, EXIT_Y, N_ROBOTS, RoomRows
 from altruism_mj.games.room.rules import (
     before_step,
@@ -42,8 +42,9 @@ from altruism_mj.planar_commands import (
     write_commands,
 )
 from training.learners.episodes import deciding_slots
+from training.learners.fuzzy import FuzzyGrid
 from training.learners.hierarchical import HighLevelPolicy, LowLevelPolicies
-from training.learners.hierarchical_trainer import ControlLoop
+from training.learners.hierarchical_trainer import ControlLoop, warm_fused
 from training.learners.kernels import decide, finish, headings
 
 _NO_IDS = np.zeros(0, dtype=np.int64)
@@ -227,6 +228,19 @@ def after_physics(
         if k < 0:
             return k
     return ended
+
+
+def compile_all() -> None:
+    """Compile (or load from the disk cache) the kernels, by one fused step and one restart
+    of a one-room batch (:func:`~training.learners.hierarchical_trainer.warm_fused`), and the
+    judges on no rooms (which of them a step calls depends on where its robots are)."""
+    room = [(0.0, 10.0)]
+    control = warm_fused(RoomControl.of, RoomBatch(1, RoomConfig()),
+                         FuzzyGrid([(-4.0, 4.0)] * 4 + [(0.0, 12.0)], 3),
+                         np.zeros(N_ROBOTS, dtype=np.int64), FuzzyGrid(room * 2, 3), 1)  # fmt: skip
+    assert isinstance(control, RoomControl)
+    judge_far(control._judge, control._judged, control._split, 0)
+    judge_near(control._judge, control._judged, control._split, 0, 0)
 
 
 class RoomControl:

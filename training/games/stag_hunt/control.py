@@ -20,14 +20,15 @@ from __future__ import annotations
 
 import numpy as np
 
-from altruism_mj.games.stag_hunt import StagHuntBatch
+from altruism_mj.games.stag_hunt import StagHuntBatch, StagHuntConfig
 from altruism_mj.games.stag_hunt.core import StagHuntRows
 from altruism_mj.games.stag_hunt.rules import NO_IDS, reset_rows, rules_after_physics
 from altruism_mj.kernels import kernel
 from altruism_mj.planar_commands import command_inputs, positions, trigonometry, write_commands
 from training.learners.episodes import deciding_slots
+from training.learners.fuzzy import FuzzyGrid
 from training.learners.hierarchical import HighLevelPolicy, LowLevelPolicies
-from training.learners.hierarchical_trainer import ControlLoop
+from training.learners.hierarchical_trainer import ControlLoop, warm_fused
 from training.learners.kernels import decide, finish, headings
 
 #: commitment NONE (:mod:`altruism_mj.games.stag_hunt.core`) and the LLP rows of the choices
@@ -122,6 +123,15 @@ def after_physics(
         if k < 0:
             return k
     return ended
+
+
+def compile_all() -> None:
+    """Compile (or load from the disk cache) the kernels, by one fused step and one restart
+    of a one-game batch (:func:`~training.learners.hierarchical_trainer.warm_fused`)."""
+    config = StagHuntConfig()
+    field = [(0.0, config.field_size)]
+    warm_fused(StagHuntControl.of, StagHuntBatch(1, config), FuzzyGrid(field * 6, 4),
+               np.arange(3), FuzzyGrid(field * 2, 3), 2)  # fmt: skip
 
 
 class StagHuntControl:
