@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from altruism_mj.kernels import kernel
+from altruism_mj.kernels import inlined_kernel, kernel
 
 
 @kernel
@@ -102,6 +102,25 @@ def positions(
         for a in range(agents):
             for c in range(2):
                 out[k, a, c] = state[e, columns[a, c]] + origin[a, c]
+
+
+@inlined_kernel
+def restart_row(
+    state: np.ndarray,
+    default_row: np.ndarray,
+    xy_columns: np.ndarray,
+    origin: np.ndarray,
+    e: int,
+    xy: np.ndarray,
+) -> None:
+    """Row ``e`` of the state to ``default_row`` (a model-default reset's row), its robots'
+    slides at positions ``xy`` (agents, 2): ``Lockstep.clear`` and the driver's ``place``, for
+    a game's compiled reset."""
+    for c in range(state.shape[1]):
+        state[e, c] = default_row[c]
+    for a in range(xy_columns.shape[0]):
+        for c in range(2):
+            state[e, xy_columns[a, c]] = xy[a, c] - origin[a, c]
 
 
 @kernel

@@ -22,6 +22,7 @@ from __future__ import annotations
 import numpy as np
 
 from altruism_mj.kernels import kernel
+from altruism_mj.planar_commands import restart_row
 
 N_ROBOTS = 5
 #: rows of :func:`step_rules`' ``values`` output
@@ -335,11 +336,8 @@ def reset_rows(
     north = np.pi / 2
     for k in range(ids.shape[0]):
         e = ids[k]
-        for c in range(state.shape[1]):
-            state[e, c] = reset_row[c]
+        restart_row(state, reset_row, xy_columns, origin, e, starts[runs[k], episodes[k]])
         for i in range(N_ROBOTS):
-            for d in range(2):
-                state[e, xy_columns[i, d]] = starts[runs[k], episodes[k], i, d] - origin[i, d]
             state[e, yaw_columns[i]] = north
             state[e, ctrl_columns[i, 2]] = north
             in_room[e, i] = True

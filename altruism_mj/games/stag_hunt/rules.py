@@ -20,7 +20,7 @@ from __future__ import annotations
 import numpy as np
 
 from altruism_mj.kernels import kernel
-from altruism_mj.planar_commands import positions
+from altruism_mj.planar_commands import positions, restart_row
 
 #: commitment codes (``altruism_mj.games.stag_hunt.core``: NONE, STAG, BERRIES)
 _NONE, _STAG, _BERRIES = 0, 1, 2
@@ -213,11 +213,8 @@ def reset_rows(
     calls each time."""
     for k in range(ids.shape[0]):
         e = ids[k]
-        for c in range(state.shape[1]):
-            state[e, c] = reset_row[c]
+        restart_row(state, reset_row, xy_columns, origin, e, starts[runs[k], episodes[k]])
         for a in range(3):
-            for c in range(2):
-                state[e, xy_columns[a, c]] = starts[runs[k], episodes[k], a, c] - origin[a, c]
             committed[e, a] = _NONE
             arrival_step[e, a] = -1
         steps[e] = 0
