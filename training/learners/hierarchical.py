@@ -630,7 +630,8 @@ class HighLevelPolicy:
         """The compiled decide's and finish's arguments besides their inputs, kept in ``_kept``
         while the learner's tables are the same arrays (the callers check, so that a decision
         round is a few calls): (actor, critic, decide's, finish's, the error report). Every
-        array among them is written in place."""
+        array among them is written in place; the learner's numbers (alpha, beta, the output
+        limits) are read here, once: a FACL sets them at its construction only."""
         facl, core, n_slots = self.facl, self.facl.core, len(self.learner)
         failed = (np.empty(n_slots), np.empty(n_slots, dtype=np.int64))  # values, slots
         actor, critic = core.actor.reshape(-1), core.critic.reshape(-1)
