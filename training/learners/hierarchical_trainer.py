@@ -323,12 +323,12 @@ def train_hierarchical(
     n_live = n_envs  # len(ids), kept: a call less each time it is read
     # the bookkeeping kernels (training.learners.episodes), where the learner is compiled
     kernels = _bookkeeping_kernels() if advance is not None else None
-    restart_buffers = tuple(np.empty(n_envs, dtype=np.int64) for _ in range(3))
-    restart_games, restart_runs, restart_episodes = restart_buffers
+    restart_games, restart_runs, restart_episodes = (np.empty(n_envs, np.int64) for _ in range(3))
+    restart_buffers = (restart_games, restart_runs, restart_episodes)
     deciding = np.zeros(n_envs * agents, dtype=bool)
     fused = None
     if advance is not None and task.fused is not None:
-        loop = ControlLoop(decision_steps, live, noise_rows, starts, restart_buffers)  # type: ignore[arg-type]
+        loop = ControlLoop(decision_steps, live, noise_rows, starts, restart_buffers)
         fused = task.fused(env, hlp, llps, loop)
 
     while n_live:

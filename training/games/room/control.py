@@ -289,8 +289,7 @@ class RoomControl:
         )  # fmt: skip
         # the HLP's kernel arguments: its tables stay the same arrays through a training
         self._decide, self._finish = hlp.kernel_arguments()
-        go_rows = np.zeros(shape, dtype=np.int64)  # the one LLP, row 0
-        self._go_rows = go_rows
+        self._go_rows = np.zeros(shape, dtype=np.int64)  # the one LLP, row 0
         self._llp = (*llps.grid.kernel_args, np.ascontiguousarray(llps.actor), llps.centre, np.pi)
         r = rows
         self._before = (
