@@ -103,6 +103,23 @@ def _njit(function: F, options: dict[str, Any]) -> F:
     return compiled
 
 
+def entry_point(compiled: Callable[..., Any], *args: Any) -> Callable[..., Any]:
+    """The machine code of kernel ``compiled`` for the types of ``args``, compiled or loaded
+    from the cache now, as a callable that skips numba's dispatch.
+
+    Why: numba types every argument of every call to choose the compiled version (about 45
+    ns an argument); a fused control step's kernel takes some forty arrays, so that is about
+    2 us of a hallway control step of 45. Call the result only with arguments of the types of
+    ``args``: it converts what it is given to those types without checking them, so a
+    caller hands it the same arrays (their tuples built once) and plain ``bool`` and ``int``
+    where ``args`` has them.
+    """
+    import numba
+
+    dispatcher: Any = compiled
+    return dispatcher.compile(tuple(numba.typeof(a) for a in args))
+
+
 def check_backend(kernels: str) -> str:
     """``kernels`` if it names a backend, else a ValueError that lists them."""
     if kernels not in BACKENDS:

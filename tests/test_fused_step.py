@@ -166,6 +166,45 @@ def test_the_compiled_training_is_the_numpy_training(finished):
     assert len(set(steps.sum(axis=1))) == len(steps)  # the runs end apart: masked steps ran
 
 
+def test_the_fused_control_step_is_the_cores_and_the_learners_seams(monkeypatch):
+    """The hallway's fused step (training/games/hallway/control.py) against the same training
+    through ``HallwayBatch.advance`` and ``FACL.learn_act`` (no ``fused``), runs ending apart
+    (masked steps): the same bytes, the fused step having played every control step."""
+    from training.games.hallway import control
+
+    played = []
+    step = control.HallwayControl.step
+
+    def counted(self, noise_row, ids):
+        played.append(ids is None)
+        return step(self, noise_row, ids)
+
+    monkeypatch.setattr(control.HallwayControl, "step", counted)
+    fused = _train("numba")
+    monkeypatch.setattr(
+        "training.games.hallway.learning.fused_step", None
+    )  # the seams: task() then offers no fused step
+    seams = _train("numba")
+    for name in ("actor", "critic", "success", "episode_steps"):
+        assert same(getattr(fused, name), getattr(seams, name)), name
+    assert fused.env_steps == seams.env_steps
+    assert len(played) == fused.episode_steps.sum(axis=1).max()  # every control step
+    assert not all(played)  # and some of them masked
+
+
+def test_the_fused_steps_warm_up_has_the_trainings_argument_types():
+    """``compile_all`` (the bench's compile-time probe) calls the fused step's kernels with
+    the argument types a training passes: a training after it compiles no new signature."""
+    from training.games.hallway import control
+
+    control.compile_all()
+    kernels = (control.after_physics, control.restart_games)
+    warmed = [len(k.signatures) for k in kernels]
+    assert min(warmed) >= 1
+    _train("numba")
+    assert [len(k.signatures) for k in kernels] == warmed
+
+
 def test_a_diverging_compiled_training_names_the_run():
     exp = HallwayExperiment()
     exp = dataclasses.replace(exp, train=dataclasses.replace(exp.train, episodes=3))

@@ -17,7 +17,7 @@ from altruism_mj.games import room
 from altruism_mj.games.hallway import HallwayBatch, HallwayConfig
 from altruism_mj.games.room import rules as room_rules
 from altruism_mj.games.stag_hunt import StagHuntBatch, StagHuntConfig
-from altruism_mj.kernels import cache_dir, check_backend, sources_key
+from altruism_mj.kernels import cache_dir, check_backend, entry_point, sources_key
 from training.learners import kernels
 from training.learners.facl import FACL
 from training.learners.fuzzy import FuzzyGrid
@@ -74,6 +74,22 @@ def test_the_cache_folder_follows_every_kernel_modules_source(tmp_path):
         source.write("# an edit\n")
     assert sources_key.__wrapped__(tmp_path) != key
     assert len(key) == 12 and sources_key() != key  # the real tree holds more kernel modules
+
+
+def test_an_entry_point_is_the_kernel_for_its_argument_types():
+    """The machine code called without numba's dispatch: the same result and writes as the
+    kernel's own call, and the signature the kernel's call would use (no second one)."""
+    grid = FuzzyGrid([(0.0, 1.0)] * 3, 4)
+    x = np.random.default_rng(0).random((5, 3))
+    out = [(np.empty((5, grid.n_fired), dtype=np.int64), np.empty((5, grid.n_fired)))
+           for _ in range(2)]  # fmt: skip
+    args = (x, *grid.kernel_args, np.arange(5), grid.n_rules)
+    kernels.fire(*args, *out[0])
+    signatures = list(kernels.fire.signatures)
+    direct = entry_point(kernels.fire, *args, *out[1])
+    direct(*args, *out[1])
+    assert kernels.fire.signatures == signatures
+    assert same(out[0][0], out[1][0]) and same(out[0][1], out[1][1])
 
 
 @pytest.mark.parametrize("n", [1, 3, 7, 8, 9, 16, 31, 64, 127, 128, 256, 512, 1024, 2048])

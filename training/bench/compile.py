@@ -1,9 +1,9 @@
 """The first-call cost of the compiled kernels, for the bench's report.
 
 The kernels (:mod:`training.learners.kernels` and ``.episodes``, each game's ``rules`` module,
-:mod:`altruism_mj.planar_commands`, :mod:`altruism_mj.batch_ids` and the hierarchical games'
-fused control steps, ``training.games.<game>.control``) are compiled by numba on
-their first call and cached on disk (:mod:`altruism_mj.kernels`). Each figure is a fresh
+:mod:`altruism_mj.planar_commands`, :mod:`altruism_mj.batch_ids` and the games' fused control
+steps, ``training.games.<game>.control``) are compiled by numba on their first call and cached
+on disk (:mod:`altruism_mj.kernels`). Each figure is a fresh
 interpreter importing them and calling each once: **cold**, on an empty cache folder (what the
 first process on a new machine or venv pays), then **warm**, on the cache that run left (what
 every later process pays: a training, a test worker, a GA worker).
@@ -28,11 +28,12 @@ from altruism_mj.games.hallway import rules as hallway
 from altruism_mj.games.room import rules as room
 from altruism_mj.games.stag_hunt import rules as stag_hunt
 from altruism_mj import batch_ids, planar_commands
+from training.games.hallway import control as hallway_step
 from training.games.room import control as room_step
 from training.games.stag_hunt import control as stag_hunt_step
 imported = time.perf_counter()
 for module in (kernels, episodes, hallway, stag_hunt, room, planar_commands, batch_ids,
-               stag_hunt_step, room_step):
+               hallway_step, stag_hunt_step, room_step):
     module.compile_all()
 done = time.perf_counter()
 print(json.dumps({"import_seconds": imported - start, "first_call_seconds": done - imported}))

@@ -18,6 +18,7 @@ each (:mod:`training.learners.kernels`), bit-identical to the numpy calls they r
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 
@@ -212,6 +213,21 @@ class FACL:
             delta,
         )
         return not bad
+
+    def kernel_arguments(self) -> tuple[Any, ...]:
+        """The learner's constants in the compiled ``learn_act`` and ``restart``, for a fused
+        control step that calls them inside its own kernel: the grid's arguments, the learner
+        rows, ``n_rules``, the tables (2, n_learners * n_rules), gamma, alpha, beta, sigma,
+        the output limits and ``clip_exploration``. The same arrays while the FACL's tables
+        are its own (:meth:`learn_act`'s condition)."""
+        if not self._compiled():
+            raise RuntimeError("FACL.kernel_arguments needs kernels='numba' and its own tables")
+        lo, hi = self.output_limits
+        return (
+            *self.grid.kernel_args, self._learners, self.grid.n_rules, self._flat_tables,
+            self.gamma, self.alpha, self.beta, self.sigma, float(lo), float(hi),
+            self.clip_exploration,
+        )  # fmt: skip
 
     def restart(
         self,

@@ -13,13 +13,20 @@ other runs share the batch. Every flat game's genes are one discount per agent
 (``gamma_genes``), ``w`` (the core's self-interest weight) and ``sigma`` (the noise std).
 
 Speed: a control step of every run is one pass of a loop, whatever R is; nothing loops in
-Python over runs, agents or rules in it. With ``learner.kernels = "numba"`` and a core that
-offers :class:`~altruism_mj.compiled_step.CompiledControl` (the hallway), a pass is two calls:
-the core's ``advance`` (actions in; physics, rules and observations out) and the learner's
-``FACL.learn_act`` (fire the next state, the TD step, act on the next state). Otherwise it is
-the reference loop: three learner calls (fire and V(s'), act and explore, learn), each one
-compiled kernel with ``"numba"`` or a few numpy calls with ``"numpy"``, and the core's
-``step``. Both loops give the same numbers bit for bit (``tests/test_fused_step.py``).
+Python over runs, agents or rules in it. With ``learner.kernels = "numba"``, a pass is, best
+first:
+
+- a game's fused control step (:attr:`FlatTask.fused`, the hallway's
+  ``training/games/hallway/control.py``): one call, which steps the physics and runs the
+  rules, the TD step and the next actions in one kernel;
+- with a core that offers :class:`~altruism_mj.compiled_step.CompiledControl`, two calls: the
+  core's ``advance`` (actions in; physics, rules and observations out) and the learner's
+  ``FACL.learn_act`` (fire the next state, the TD step, act on the next state);
+- the reference loop: three learner calls (fire and V(s'), act and explore, learn), each one
+  compiled kernel with ``"numba"`` or a few numpy calls with ``"numpy"``, and the core's
+  ``step``.
+
+All give the same numbers bit for bit (``tests/test_fused_step.py``).
 """
 
 from __future__ import annotations
@@ -31,7 +38,7 @@ from typing import TYPE_CHECKING, Any, Generic, Protocol, TypeVar, cast
 
 import numpy as np
 
-from altruism_mj.compiled_step import CompiledControl
+from altruism_mj.compiled_step import CompiledControl, StepOutcome
 from altruism_mj.contract import BatchedGame, GameStep, Policy
 from altruism_mj.play import play
 from training.learners.discount import per_learning_step
@@ -85,6 +92,79 @@ Core = TypeVar("Core", bound=FlatCore)
 
 
 @dataclass(frozen=True)
+class FlatLoop:
+    """What of the trainer's loop a fused control step reads and writes
+    (:class:`FusedFlatControl`): every array is the trainer's own, written in place as the
+    training goes."""
+
+    noise: np.ndarray  # (NOISE_BLOCK, n_learners): row t is the t-th step's noise
+    active: np.ndarray  # (runs,) bool: the runs still training (the moving games)
+    learning: np.ndarray  # (n_learners,) bool: the learners of the active runs
+    starts: np.ndarray  # (runs, episodes, *start_shape) every run's training starts
+    episode: np.ndarray  # (runs,) int64: each run's current episode
+    #: the learner's step (FACL.learn_act's arrays): the current state's fired rules
+    #: (n_learners, 2^n) and strengths, V(s), the exploration term, the action taken, the TD
+    #: error
+    flat: np.ndarray
+    strength: np.ndarray
+    value: np.ndarray
+    exploration: np.ndarray
+    taken: np.ndarray
+    delta: np.ndarray
+
+
+class FusedFlatControl(Protocol):
+    """A flat game's whole training control step in a few compiled calls: the physics of the
+    actions in the actuators, the rules, the learners' TD step and next action, and those
+    actions into the actuators (:attr:`FlatTask.fused`). The numbers are those of the core's
+    ``step`` and the FACL's calls, bit for bit."""
+
+    #: the last step's reward, terminated, truncated and success
+    outcome: StepOutcome
+
+    def step(self, noise_row: int, ids: np.ndarray | None, /) -> int:
+        """One control step of games ``ids`` (None: all) with noise row ``noise_row`` of
+        :attr:`FlatLoop.noise`; returns how many games ended, or -1 where a TD error or an
+        action is not finite (the trainer then names it)."""
+        ...
+
+    def restart(self, games: np.ndarray, noise_row: int, /) -> None:
+        """Games ``games`` start their runs' next episodes (:attr:`FlatLoop.episode`), as the
+        core's ``reset`` does; their learners fire the first states and act on them with noise
+        row ``noise_row``, and every game's action goes into the actuators."""
+        ...
+
+
+#: (env, facl, loop) -> a game's fused control step on that batch (its ``w`` set)
+FlatFusedFactory = Callable[[Any, FACL, FlatLoop], FusedFlatControl]
+
+
+def warm_flat_fused(
+    fused: FlatFusedFactory, env: Any, grid: FuzzyGrid, agents: int
+) -> FusedFlatControl:
+    """One restart and one fused control step of ``env`` (a core of one game) with zero
+    tables over ``grid``: the first calls of the fused step's kernels with the trainer's
+    argument types, which compile them or load them from the cache (a game's control module's
+    ``compile_all``; the bench times it)."""
+    facl = FACL(
+        grid, agents, gamma=np.full(agents, 0.9), sigma=np.full(agents, 0.5), alpha=0.1,
+        beta=0.05, output_limits=(-1.0, 1.0), kernels="numba",
+    )  # fmt: skip
+    starts = env.sample_starts(np.random.default_rng(0), 2)[None]  # (1 run, 2 episodes, ...)
+    env.reset(np.arange(1), starts[0, :1])
+    n_fired = grid.n_fired
+    loop = FlatLoop(
+        np.zeros((1, agents)), np.ones(1, dtype=bool), np.ones(agents, dtype=bool), starts,
+        np.zeros(1, dtype=np.int64), np.zeros((agents, n_fired), dtype=np.int64),
+        np.zeros((agents, n_fired)), *np.zeros((4, agents)),
+    )  # fmt: skip
+    control = fused(env, facl, loop)
+    control.restart(np.arange(1), 0)
+    control.step(0, None)
+    return control
+
+
+@dataclass(frozen=True)
 class FlatTask(Generic[Core]):
     """What one flat game says about its training; the loop is shared.
 
@@ -108,6 +188,10 @@ class FlatTask(Generic[Core]):
     #: the step in which an agent finishes is a terminal transition for its learner (V(s') = 0),
     #: which learns nothing more until its game restarts; None: only the game's end is terminal
     finished: Callable[[Core], np.ndarray] | None = None
+    #: the game's fused control step (:class:`FusedFlatControl`), used where the learner's
+    #: kernels are compiled and the game has none of ``observe``, ``action`` and ``finished``;
+    #: None: the core's compiled seam or the reference loop
+    fused: FlatFusedFactory | None = None
 
     @property
     def agents(self) -> int:
@@ -219,7 +303,54 @@ def train_flat(
             noise[:, agents * r : agents * (r + 1)] = rng.standard_normal((NOISE_BLOCK, agents))
 
     game_steps = env.steps  # each game's control steps so far, updated in place
-    if learner.kernels == "numba" and shape_action is None and isinstance(env, CompiledControl):
+    compiled = learner.kernels == "numba"
+    own_step = task.observe is None and shape_action is None and finished is None
+    if compiled and task.fused is not None and own_step:
+        # The fused control step: one call (physics, rules, learning, the next actions
+        # into the actuators) and numpy's ufuncs between its kernels; the same numbers as
+        # the loops below, bit for bit (tests/test_fused_step.py).
+        from training.learners.episodes import end_episodes  # numba's import: on first use
+
+        learning_mask = np.ones(runs * agents, dtype=bool)
+        n_fired = grid.n_fired
+        loop = FlatLoop(
+            noise, active, learning_mask, starts, episode,
+            np.empty((runs * agents, n_fired), dtype=np.int64),
+            np.empty((runs * agents, n_fired)), *np.empty((4, runs * agents)),
+        )  # fmt: skip
+        fused_control = task.fused(env, facl, loop)
+        restart_buffer = np.empty(runs, dtype=np.int64)
+        refill_noise()
+        fused_control.restart(all_runs, 0)  # the first states' actions, into the actuators
+        check_finite(loop.taken, control_step, describe, "action")
+        noise_pos = 1
+        while n_active:
+            if noise_pos == NOISE_BLOCK:
+                refill_noise()
+                noise_pos = 0
+            n_ended = fused_control.step(noise_pos, ids)
+            env_steps += n_active * substeps
+            if n_ended < 0:  # the reference's order: this TD error, then the next action
+                check_finite(loop.delta, control_step, describe, "TD error")
+                check_finite(loop.taken, control_step + 1, describe, "action")
+            control_step += 1
+            if n_ended:  # end_games in one compiled call, the same bookkeeping
+                outcome = fused_control.outcome
+                ended, n_restart, runs_done = end_episodes(
+                    outcome.terminated, outcome.truncated, outcome.success, game_steps,
+                    episodes, episode, success, episode_steps, active, restart_buffer,
+                )  # fmt: skip
+                if progress is not None:
+                    progress(ended)
+                if runs_done:
+                    mask_done_runs()
+                    learning_mask[:] = np.repeat(active, agents)
+                if n_restart:  # their next actions are of their first states
+                    fused_control.restart(restart_buffer[:n_restart], noise_pos)
+                    check_finite(loop.taken, control_step, describe, "action")
+            noise_pos += 1
+        return _trained(facl, genes, success, episode_steps, env_steps, start_time, substeps)
+    if compiled and shape_action is None and isinstance(env, CompiledControl):
         # The compiled control step: the core's advance() (actions in, rules and observations
         # out) and the learner's learn_act() (fire, learn, act on the next state), one call
         # each; the same numbers as the loop below, bit for bit (tests/test_fused_step.py).

@@ -122,6 +122,32 @@ def _hallway_step(
     return HallwayStep(reward, named, terminated, truncated, together, individual, split)
 
 
+@dataclass(frozen=True)
+class HallwayRows:
+    """What compiled code needs to play a hallway control step in the state rows itself: the
+    sliders' columns, the rules' numbers and the outputs :attr:`HallwayBatch.control` reads
+    (:meth:`HallwayBatch.compiled_rows`). Every array is the core's own, written in place by
+    the kernels (:mod:`altruism_mj.games.hallway.rules`)."""
+
+    state: np.ndarray  # (n, nstate) the simulations' state rows
+    reset_row: np.ndarray  # (nstate,) the row of a model-default reset
+    ctrl_columns: np.ndarray  # (2,) each slider's force actuator
+    x_columns: np.ndarray  # (2,) each slider's x
+    obs_columns: np.ndarray  # (2, 4) the observations' columns (SliderLockstep)
+    steps: np.ndarray  # (n,) control steps since each race's reset
+    w: np.ndarray  # (n,) the self-interest weights
+    width: float  # the proximity term's length scale
+    #: the rules kernel's numbers: max_steps, hall_length, proximity_gain, together_distance,
+    #: reward_together, reward_alone
+    rule_numbers: tuple[int, float, float, float, float, float]
+    x0: np.ndarray  # (n, 2) the positions a step starts from (apply_action writes them)
+    x1: np.ndarray  # (n, 2) the positions after it (read_positions writes them)
+    closeness: np.ndarray  # (n,) the proximity exponent, then numpy's exp of it
+    terms: np.ndarray  # (7, n, 2) the rules' terms: row 0 is control.reward
+    flags: np.ndarray  # (3, n) bool: terminated, truncated, together
+    obs: np.ndarray  # (n, 2, 4) control.observations
+
+
 @functools.cache
 def _rules() -> ModuleType:
     """The compiled rules (:mod:`altruism_mj.games.hallway.rules`), imported on first use: numba's
@@ -171,6 +197,38 @@ class HallwayBatch(SliderLockstep):
             np.asarray(starts, dtype=np.float64).reshape(-1, 2),
             self.steps,
             self._obs_columns,
+            self._obs,
+        )
+
+    def compiled_rows(self) -> HallwayRows:
+        """The core's arrays for a control step played in compiled code that writes the state
+        rows itself (the flat trainer's fused step, ``training/games/hallway/control.py``):
+        what :meth:`advance` and :meth:`reset` work on, their outputs :attr:`control`'s
+        arrays; ``w`` as set before."""
+        cfg = self.config
+        numbers = (
+            int(self._max_steps),
+            float(cfg.hall_length),
+            float(cfg.proximity_gain),
+            float(cfg.together_distance),
+            float(cfg.reward_together),
+            float(cfg.reward_alone),
+        )
+        return HallwayRows(
+            self.sim.state,
+            self._reset_row,
+            self._ctrl_columns,
+            self._x_state_columns,
+            self._obs_columns,
+            self.steps,
+            self.w,
+            float(cfg.proximity_width),
+            numbers,
+            self._x0,
+            self._x1,
+            self._closeness,
+            self._terms,
+            self._flags,
             self._obs,
         )
 

@@ -11,6 +11,7 @@ policy, the test games and their replay.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 from altruism_mj.config import setting
 from altruism_mj.games.hallway import HallwayBatch, HallwayConfig
@@ -19,6 +20,10 @@ from training.config import GAConfig, RepeatConfig, TrainConfig
 from training.learners.flat_trainer import FlatGame, FlatRollout, FlatTask
 from training.learners.fuzzy import FuzzyGrid
 from training.learners.settings import FACLSettings
+
+if TYPE_CHECKING:
+    from training.learners.facl import FACL
+    from training.learners.flat_trainer import FlatLoop, FusedFlatControl
 
 GENES = ("gamma_sharon", "gamma_diana", "w", "sigma")
 
@@ -87,7 +92,16 @@ def task(exp: HallwayExperiment) -> FlatTask[HallwayBatch]:
         gamma_genes=("gamma_sharon", "gamma_diana"),
         output_limits=(-limit, limit),
         learning_step=learning_step(exp),
+        fused=fused_step,
     )
+
+
+def fused_step(env: HallwayBatch, facl: FACL, loop: FlatLoop) -> FusedFlatControl:
+    """The whole control step in one kernel after the physics
+    (:mod:`training.games.hallway.control`, imported here: it compiles or loads its kernels)."""
+    from training.games.hallway.control import HallwayControl
+
+    return HallwayControl.of(env, facl, loop)
 
 
 #: greedy test games of every run (``passed``: finished together)
