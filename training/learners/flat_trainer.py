@@ -263,6 +263,9 @@ def train_flat(
             f"run {r} (genes {dict(genes[r])}, episode {episode[r]})" for r in runs_hit
         )
 
+    learning_rows = np.ones(runs * agents, dtype=bool)  # the active runs' learners, in place
+    restart_buffer = np.empty(runs, dtype=np.int64)  # the compiled loops' games to restart
+
     def mask_done_runs() -> None:
         """Some runs finished their last episode (``active`` says which): step and train only
         the others from now on."""
@@ -270,7 +273,23 @@ def train_flat(
         n_active = int(active.sum())
         ids = all_runs[active]
         if finished is None:
-            learning = np.repeat(active, agents)
+            learning_rows[:] = np.repeat(active, agents)
+            learning = learning_rows
+
+    def end_compiled(outcome: StepOutcome) -> np.ndarray:
+        """:func:`end_games` of the compiled loops in one compiled call, the same bookkeeping:
+        the games that restart (their resets are the caller's)."""
+        from training.learners.episodes import end_episodes  # numba's import: on first use
+
+        ended, n_restart, runs_done = end_episodes(
+            outcome.terminated, outcome.truncated, outcome.success, game_steps, episodes,
+            episode, success, episode_steps, active, restart_buffer,
+        )  # fmt: skip
+        if progress is not None:
+            progress(ended)
+        if runs_done:
+            mask_done_runs()
+        return restart_buffer[:n_restart]
 
     def end_games(ended: np.ndarray, game_success: np.ndarray) -> np.ndarray:
         """Book the games ``ended`` and return those that restart, after the last reset."""
@@ -309,17 +328,13 @@ def train_flat(
         # The fused control step: one call (physics, rules, learning, the next actions
         # into the actuators) and numpy's ufuncs between its kernels; the same numbers as
         # the loops below, bit for bit (tests/test_fused_step.py).
-        from training.learners.episodes import end_episodes  # numba's import: on first use
-
-        learning_mask = np.ones(runs * agents, dtype=bool)
         n_fired = grid.n_fired
         loop = FlatLoop(
-            noise, active, learning_mask, starts, episode,
+            noise, active, learning_rows, starts, episode,
             np.empty((runs * agents, n_fired), dtype=np.int64),
             np.empty((runs * agents, n_fired)), *np.empty((4, runs * agents)),
         )  # fmt: skip
         fused_control = task.fused(env, facl, loop)
-        restart_buffer = np.empty(runs, dtype=np.int64)
         refill_noise()
         fused_control.restart(all_runs, 0)  # the first states' actions, into the actuators
         check_finite(loop.taken, control_step, describe, "action")
@@ -334,19 +349,10 @@ def train_flat(
                 check_finite(loop.delta, control_step, describe, "TD error")
                 check_finite(loop.taken, control_step + 1, describe, "action")
             control_step += 1
-            if n_ended:  # end_games in one compiled call, the same bookkeeping
-                outcome = fused_control.outcome
-                ended, n_restart, runs_done = end_episodes(
-                    outcome.terminated, outcome.truncated, outcome.success, game_steps,
-                    episodes, episode, success, episode_steps, active, restart_buffer,
-                )  # fmt: skip
-                if progress is not None:
-                    progress(ended)
-                if runs_done:
-                    mask_done_runs()
-                    learning_mask[:] = np.repeat(active, agents)
-                if n_restart:  # their next actions are of their first states
-                    fused_control.restart(restart_buffer[:n_restart], noise_pos)
+            if n_ended:
+                restart = end_compiled(fused_control.outcome)
+                if len(restart):  # their next actions are of their first states
+                    fused_control.restart(restart, noise_pos)
                     check_finite(loop.taken, control_step, describe, "action")
             noise_pos += 1
         return _trained(facl, genes, success, episode_steps, env_steps, start_time, substeps)
@@ -364,9 +370,6 @@ def train_flat(
         check_finite(taken, control_step, describe, "action")
         delta = np.empty(runs * agents)
         finished_now = None
-        from training.learners.episodes import end_episodes  # numba's import: on first use
-
-        restart_buffer = np.empty(runs, dtype=np.int64)
         rows_of_run = learner_rows(all_runs).reshape(runs, agents)
         while n_active:
             if finished is not None:  # learns from this step: its run trains, not finished
@@ -398,25 +401,9 @@ def train_flat(
                 check_finite(delta, control_step, describe, "TD error")
                 check_finite(taken, control_step + 1, describe, "action")
             control_step += 1
-            if n_ended:  # end_games in one compiled call, the same bookkeeping
-                ended, n_restart, runs_done = end_episodes(
-                    control.terminated,
-                    control.truncated,
-                    control.success,
-                    game_steps,
-                    episodes,
-                    episode,
-                    success,
-                    episode_steps,
-                    active,
-                    restart_buffer,
-                )
-                if progress is not None:
-                    progress(ended)
-                if runs_done:
-                    mask_done_runs()
-                if n_restart:  # their next action is of their first state
-                    restart = restart_buffer[:n_restart]
+            if n_ended:
+                restart = end_compiled(control)
+                if len(restart):  # their next action is of their first state
                     env.reset(restart, starts[restart, episode[restart]])
                     rows = rows_of_run[restart].reshape(-1)
                     x_all = inputs if own_inputs else observe(env)  # reset() refreshed inputs
