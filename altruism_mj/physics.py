@@ -52,6 +52,9 @@ class BatchedSim:
         self.state = self.batch.state
         #: ``step(nstep)`` of every simulation: each control step's call, checked once
         self._step_every = self.stepper(None)
+        #: the batch's C step (``Batch._b.step``) where mujoco has it, for step_unchecked
+        self._raw_step = getattr(getattr(self.batch, "_b", None), "step", None)
+        self._stage = int(mujoco.mjtStage.mjSTAGE_NONE)
 
     def state_columns(self, field: str, addresses: Sequence[int] | np.ndarray) -> np.ndarray:
         """Columns of :attr:`state` holding ``field[addresses]``, for one gather of many fields.
@@ -118,6 +121,21 @@ class BatchedSim:
             self._step_every(self.substeps)
         elif len(ids):
             self.stepper(ids)(self.substeps)
+
+    def step_unchecked(self, ids: np.ndarray, nstep: int) -> None:
+        """``nstep`` physics steps of simulations ``ids``, which compiled code made the
+        batch's own ids: int32, sorted, unique and in range (the room's fused step splits its
+        rooms so, in a kernel). Nothing of :meth:`stepper`'s checks runs (about ten Python
+        calls a step that a near room's single physics steps would pay each); the batch's C
+        step is called directly and raises the batch's ``SimulationError`` if a simulation
+        failed. Where mujoco's ``Batch`` has no such step, the public one checks the ids."""
+        raw = self._raw_step
+        if raw is None:
+            self.batch.step(ids, nstep=nstep)
+            return
+        failed = raw(ids, nstep, self._stage)
+        if failed:
+            self.batch._check(ids, failed)
 
     def stepper(self, ids: np.ndarray | None) -> Callable[[int], None]:
         """``step(nstep)``: ``batch.step(ids, nstep=nstep)``, the ids validated once.

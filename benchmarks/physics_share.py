@@ -3,10 +3,11 @@
 Why: on a shared host the training rate of one commit moves by a third from run to run (the
 same code read 247 k and 354 k steps per CPU second in one hour), far more than a change to the
 trainer's own work. Both the physics and the rest slow down together, so their ratio holds
-still: this times every ``mujoco.batch.Batch.step`` call inside a real training, and every step
-of a ``BatchedSim.stepper`` (the room's near rooms, whose steps after the first call the batch's
-C step directly), and prints the share of the wall time it took, and the seconds spent
-outside it (the trainer: learner, rules, bookkeeping, the wrappers around the physics).
+still: this times every ``mujoco.batch.Batch.step`` call inside a real training, every step of
+a ``BatchedSim.stepper`` (whose steps after the first call the batch's C step directly) and
+every ``BatchedSim.step_unchecked`` (the room's fused step), and prints the share of the wall
+time it took, and the seconds spent outside it (the trainer: learner, rules, bookkeeping, the
+wrappers around the physics).
 Compare commits by running it alternately from each one's tree:
 
     PYTHONPATH=../old python benchmarks/physics_share.py hallway 16 400
@@ -53,15 +54,20 @@ def main() -> None:
         assert stepper is not None
         return timed(stepper(sim, ids))
 
+    unchecked = getattr(BatchedSim, "step_unchecked", None)  # absent before round 12
     mujoco.batch.Batch.step = timed(step)  # type: ignore[method-assign]
     if stepper is not None:
         BatchedSim.stepper = timed_stepper  # type: ignore[method-assign]
+    if unchecked is not None:
+        BatchedSim.step_unchecked = timed(unchecked)  # type: ignore[method-assign]
     started = time.perf_counter()
     trained = learning.train(exp, genes, np.random.SeedSequence(1).spawn(args.batch))
     wall = time.perf_counter() - started
     mujoco.batch.Batch.step = step  # type: ignore[method-assign]
     if stepper is not None:
         BatchedSim.stepper = stepper  # type: ignore[method-assign]
+    if unchecked is not None:
+        BatchedSim.step_unchecked = unchecked  # type: ignore[method-assign]
     print(
         f"{args.game} batch {args.batch}: physics share {inside[0] / wall:.3f}, outside "
         f"{wall - inside[0]:.2f} s of {wall:.2f} s ({trained.env_steps / wall / 1e3:.0f} k steps/s)"

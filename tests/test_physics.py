@@ -50,6 +50,23 @@ def test_a_stepper_steps_as_batch_step_does(ids):
         assert (stepped.state[untouched] == fresh.state[untouched]).all()
 
 
+@pytest.mark.parametrize("nstep", [1, 3])
+def test_an_unchecked_step_steps_as_batch_step_does(nstep):
+    """Compiled code's own int32 ids (some simulations, then all of them listed) step as
+    ``Batch.step`` does, bit for bit, and leave the others untouched."""
+    stepped, reference = _sims(6)
+    for ids in (np.array([0, 2, 5], dtype=np.int32), np.arange(6, dtype=np.int32)):
+        for _ in range(4):
+            stepped.step_unchecked(ids, nstep)
+            reference.batch.step(ids, nstep=nstep)
+        assert stepped.state.tobytes() == reference.state.tobytes()
+    fresh, _ = _sims(6)
+    stepped, _ = _sims(6)
+    stepped.step_unchecked(np.array([1, 4], dtype=np.int32), nstep)
+    assert (stepped.state[[0, 2, 3, 5]] == fresh.state[[0, 2, 3, 5]]).all()
+    assert not (stepped.state[[1, 4]] == fresh.state[[1, 4]]).all()
+
+
 @pytest.mark.parametrize(
     ("ids", "message"),
     [

@@ -32,7 +32,7 @@ from altruism_mj.games.room.rules import (
     signed_distances,
     step_rules,
 )
-from altruism_mj.kernels import inlined_kernel, kernel
+from altruism_mj.kernels import entry_point, inlined_kernel, kernel
 from altruism_mj.planar_commands import (
     command_inputs,
     park,
@@ -120,10 +120,12 @@ def commands(
     """The commands into the state rows (``planar_commands.write_commands``), zero drive for
     the robots gone (``stop_outside``), and the rooms ``ids`` split by whether two robots may
     touch within the period (``rules.may_touch``; all of them with ``exact``): the far ones'
-    ids and positions first in ``split``'s buffers, then the near ones'. Returns (far, near)."""
+    ids and positions first in ``split``'s buffers, then the near ones', and their ids again as
+    the batch's int32 simulation ids (``ids`` are sorted and unique, so they are too: what
+    ``BatchedSim.step_unchecked`` takes). Returns (far, near)."""
     state, ctrl_columns, yaw_columns, velocity_columns, command_speed, in_room = rows[:6]
     period, crash_distance, exact = rows[6:]
-    near, vel, xy, far_ids, near_ids, xy_far, xy_near = split
+    near, vel, xy, far_ids, near_ids, xy_far, xy_near, far_sims, near_sims = split
     write_commands(state, ctrl_columns, yaw_columns, command_speed, cos_heading, sin_heading,
                    turn_angle)  # fmt: skip
     stop_outside(state, ctrl_columns, in_room)
@@ -142,10 +144,12 @@ def commands(
     for k in range(m):
         if near[k]:
             near_ids[n_near] = ids[k]
+            near_sims[n_near] = ids[k]
             xy_near[n_near] = xy[k]
             n_near += 1
         else:
             far_ids[n_far] = ids[k]
+            far_sims[n_far] = ids[k]
             xy_far[n_far] = xy[k]
             n_far += 1
     return n_far, n_near
@@ -232,15 +236,13 @@ def after_physics(
 
 def compile_all() -> None:
     """Compile (or load from the disk cache) the kernels, by one fused step and one restart
-    of a one-room batch (:func:`~training.learners.hierarchical_trainer.warm_fused`), and the
-    judges on no rooms (which of them a step calls depends on where its robots are)."""
+    of a one-room batch (:func:`~training.learners.hierarchical_trainer.warm_fused`); the
+    judges, which a step calls only where its robots are far or near, when the step is built
+    (their entry points)."""
     room = [(0.0, 10.0)]
-    control = warm_fused(RoomControl.of, RoomBatch(1, RoomConfig()),
-                         FuzzyGrid([(-4.0, 4.0)] * 4 + [(0.0, 12.0)], 3),
-                         np.zeros(N_ROBOTS, dtype=np.int64), FuzzyGrid(room * 2, 3), 1)  # fmt: skip
-    assert isinstance(control, RoomControl)
-    judge_far(control._judge, control._judged, control._split, 0)
-    judge_near(control._judge, control._judged, control._split, 0, 0)
+    warm_fused(RoomControl.of, RoomBatch(1, RoomConfig()),
+               FuzzyGrid([(-4.0, 4.0)] * 4 + [(0.0, 12.0)], 3),
+               np.zeros(N_ROBOTS, dtype=np.int64), FuzzyGrid(room * 2, 3), 1)  # fmt: skip
 
 
 class RoomControl:
@@ -286,6 +288,7 @@ class RoomControl:
             np.empty(n, dtype=bool), np.empty((*shape, 2)), np.empty((*shape, 2)),
             np.empty(n, dtype=np.int64), np.empty(n, dtype=np.int64),
             np.empty((*shape, 2)), np.empty((*shape, 2)),
+            np.empty(n, dtype=np.int32), np.empty(n, dtype=np.int32),
         )  # fmt: skip
         # the HLP's kernel arguments: its tables stay the same arrays through a training
         self._decide, self._finish = hlp.kernel_arguments()
@@ -310,6 +313,10 @@ class RoomControl:
             r.crash_step, r.crashed_before, r.deciding, r.w, r.exit_rewards, r.crash_reward,
             r.decision_cost, r.crashed, r.values, r.flags, self._new_exit,
         )  # fmt: skip
+        # the judges take the same tuples at every call: skip numba's typing of them (the near
+        # rooms' judge runs after each of their physics steps)
+        self._judge_far = entry_point(judge_far, self._judge, self._judged, self._split, 0)
+        self._judge_near = entry_point(judge_near, self._judge, self._judged, self._split, 0, 0)
 
     def step(self, noise_row: int, ids: np.ndarray, n_live: int) -> int:
         """One control step of the ``ids`` (``n_live`` of them) rooms; returns how many ended
@@ -329,17 +336,18 @@ class RoomControl:
         trigonometry(heading, self._rotation, self._turn, self._cos, self._sin)
         n_far, n_near = commands(self._commands, self._cos, self._sin, self._turn, ids,
                                  self._x0, self._split)  # fmt: skip
+        sim, substeps = env.sim, rows.substeps
         if n_far:  # the rooms where no robots may touch: a whole period at once
-            env.sim.step(self._split[3][:n_far])
-            crashes = judge_far(self._judge, self._judged, self._split, n_far)
-            if crashes and rows.substeps > 1:
+            sim.step_unchecked(self._split[7][:n_far], substeps)
+            crashes = self._judge_far(self._judge, self._judged, self._split, n_far)
+            if crashes and substeps > 1:
                 env.late_crashes += crashes
         if n_near:  # the others a physics step at a time, each judged at once
             env.near_steps += n_near
-            step = env.sim.stepper(self._split[4][:n_near])
-            for k in range(rows.substeps):  # over physics steps, not rooms
-                step(1)
-                judge_near(self._judge, self._judged, self._split, n_near, k)
+            near_sims, judge_near_rooms = self._split[8][:n_near], self._judge_near
+            for k in range(substeps):  # over physics steps, not rooms
+                sim.step_unchecked(near_sims, 1)
+                judge_near_rooms(self._judge, self._judged, self._split, n_near, k)
         ended: int = after_physics(ids, masked, self._after, self._ending, self._finish)
         if ended < 0:
             self.hlp.finished(ended)
