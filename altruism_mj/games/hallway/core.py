@@ -178,6 +178,16 @@ class HallwayBatch(SliderLockstep):
         terminated, truncated, together = self._flags
         self.control = ControlResult(self._terms[0], terminated, truncated, together, self._obs)
         self._ctrl_columns = self.sim.state_columns("ctrl", self._u_ids)
+        #: the rules kernel's numbers (see HallwayRows.rule_numbers), read once: the config
+        #: is frozen
+        self._rule_numbers = (
+            int(self._max_steps),
+            float(config.hall_length),
+            float(config.proximity_gain),
+            float(config.together_distance),
+            float(config.reward_together),
+            float(config.reward_alone),
+        )
 
     def reset(self, ids: np.ndarray, starts: np.ndarray) -> None:
         """:meth:`SliderLockstep.reset`, and the reset races' rows of
@@ -205,15 +215,6 @@ class HallwayBatch(SliderLockstep):
         rows itself (the flat trainer's fused step, ``training/games/hallway/control.py``):
         what :meth:`advance` and :meth:`reset` work on, their outputs :attr:`control`'s
         arrays; ``w`` as set before."""
-        cfg = self.config
-        numbers = (
-            int(self._max_steps),
-            float(cfg.hall_length),
-            float(cfg.proximity_gain),
-            float(cfg.together_distance),
-            float(cfg.reward_together),
-            float(cfg.reward_alone),
-        )
         return HallwayRows(
             self.sim.state,
             self._reset_row,
@@ -222,8 +223,8 @@ class HallwayBatch(SliderLockstep):
             self._obs_columns,
             self.steps,
             self.w,
-            float(cfg.proximity_width),
-            numbers,
+            float(self.config.proximity_width),
+            self._rule_numbers,
             self._x0,
             self._x1,
             self._closeness,
@@ -255,7 +256,6 @@ class HallwayBatch(SliderLockstep):
     ) -> int:
         """The rules kernel on a step's positions into ``terms`` and ``flags``, the
         observations into :attr:`control`; returns how many races ended."""
-        cfg = self.config
         moving = self._false
         if ids is not None:
             moving = np.zeros(self.n_envs, dtype=bool)
@@ -268,12 +268,7 @@ class HallwayBatch(SliderLockstep):
             self.steps,
             moving,
             ids is not None,
-            self._max_steps,
-            cfg.hall_length,
-            cfg.proximity_gain,
-            cfg.together_distance,
-            cfg.reward_together,
-            cfg.reward_alone,
+            *self._rule_numbers,
             terms,
             flags,
             self.sim.state,

@@ -158,5 +158,6 @@ class HallwayControl:
         """Races ``games`` start their next episodes, their first actions drawn with the noise
         row ``noise_row`` and put into the actuators with every race's."""
         loop = self.loop
-        restart_games(games, noise_row, loop.starts, loop.episode, self._race, self._learner,
-                self._loop)  # fmt: skip
+        restart_games(
+            games, noise_row, loop.starts, loop.episode, self._race, self._learner, self._loop
+        )
